@@ -1,0 +1,1 @@
+"""acoustic: AE hits, events, event rates and energies with obspy."""

@@ -1,0 +1,1 @@
+"""dem: a Numba 2D bonded-particle DEM of rock cutting (imports no sibling package)."""

@@ -1,0 +1,1 @@
+"""reports: the CLI and reproducible campaign reports (nothing imports reports)."""

@@ -1,0 +1,91 @@
+"""The ``bitrock`` command line.
+
+Each package contributes its sub-commands through a ``register(subparsers)``
+function in its own ``cli`` module; this module assembles them and owns the
+error policy: a user error (any `labdata.errors.BitrockError`, a
+``dem.errors.DemError``, a missing file) prints one line on stderr, without a
+traceback, and exits with status 2. An unexpected failure exits with status 3
+and says how to get the traceback (``--traceback``).
+"""
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+
+from labdata.errors import BitrockError
+
+# Packages whose cli module adds sub-commands, in --help order.
+_COMMAND_MODULES = ("labdata.cli", "damper.cli", "acoustic.cli", "labdata.analysis_cli",
+                    "dem.cli", "reports.commands")
+
+EXIT_OK, EXIT_USER_ERROR, EXIT_INTERNAL = 0, 2, 3
+
+
+def _user_errors() -> tuple[type[BaseException], ...]:
+    errs: list[type[BaseException]] = [BitrockError, FileNotFoundError, IsADirectoryError,
+                                       NotADirectoryError, PermissionError]
+    try:
+        from dem.errors import DemError
+        errs.append(DemError)
+    except ImportError:
+        pass
+    return tuple(errs)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="bitrock",
+        description="bitrock: bit-rock interaction research suite (lab data, dampers, "
+                    "acoustic emission, DEM, validation loop, reports).")
+    parser.add_argument("--version", action="version", version=f"bitrock {_version()}")
+    parser.add_argument("--traceback", action="store_true",
+                        help="show the Python traceback of an unexpected error")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+    for modname in _COMMAND_MODULES:
+        try:
+            mod = importlib.import_module(modname)
+        except ModuleNotFoundError as exc:
+            if exc.name == modname:
+                continue
+            raise
+        mod.register(sub)
+    return parser
+
+
+def _version() -> str:
+    try:
+        from importlib.metadata import version
+        return version("bitrock")
+    except Exception:  # not installed (running from a checkout)
+        return "0+unknown"
+
+
+def main(argv=None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if not getattr(args, "func", None):
+        parser.print_help()
+        return EXIT_OK
+    try:
+        rc = args.func(args)
+    except _user_errors() as exc:
+        msg = str(exc)
+        if isinstance(exc, OSError) and exc.filename:
+            msg = f"{exc.filename}: {exc.strerror or exc}"
+        print(f"bitrock {args.command}: error: {msg}", file=sys.stderr)
+        return EXIT_USER_ERROR
+    except KeyboardInterrupt:
+        print("bitrock: interrupted", file=sys.stderr)
+        return 130
+    except Exception as exc:  # an unexpected failure is a bug: say so plainly
+        if args.traceback:
+            raise
+        print(f"bitrock {args.command}: internal error: {type(exc).__name__}: {exc} "
+              "(run with --traceback and report it)", file=sys.stderr)
+        return EXIT_INTERNAL
+    return EXIT_OK if rc is None else int(rc)
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())
