@@ -17,7 +17,7 @@ from labdata.errors import BitrockError
 
 # Packages whose cli module adds sub-commands, in --help order.
 _COMMAND_MODULES = ("labdata.cli", "damper.cli", "acoustic.cli", "labdata.analysis_cli",
-                    "dem.cli", "reports.commands")
+                    "dem.cli", "reports.validation_cli", "reports.commands")
 
 EXIT_OK, EXIT_USER_ERROR, EXIT_INTERNAL = 0, 2, 3
 
