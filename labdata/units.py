@@ -205,7 +205,13 @@ def factor(from_unit: str, to_unit: str, dimension: str | None = None) -> float:
         raise UnitError(f"cannot convert {a.dimension} {from_unit!r} to {b.dimension} {to_unit!r}")
     if a.offset or b.offset:
         raise UnitError(f"{from_unit!r} -> {to_unit!r} has an offset; use convert()")
-    return a.factor / b.factor
+    return _ratio(a, b)
+
+
+def _ratio(a: Unit, b: Unit) -> float:
+    # Unit factors are exact to well under 15 digits; rounding the ratio removes the
+    # binary noise of the division (mm -> um is 1000, not 1000.0000000000001).
+    return float(f"{a.factor / b.factor:.15g}")
 
 
 def convert(values, from_unit: str, to_unit: str, dimension: str | None = None):
@@ -232,6 +238,8 @@ def convert(values, from_unit: str, to_unit: str, dimension: str | None = None):
     v = np.asarray(values, dtype=float) if not np.isscalar(values) else float(values)
     if a is b:
         return v
+    if not a.offset and not b.offset:
+        return v * _ratio(a, b)
     return ((v * a.factor + a.offset) - b.offset) / b.factor
 
 
