@@ -1,0 +1,726 @@
+"""Signal conditioning of actuator tests: from raw channels to whole steady-state cycles.
+
+`condition` takes plain arrays (time, displacement, force and optionally velocity) and
+returns a `Conditioned` object: uniform time base, drift removed, both channels low-passed
+by the *same* zero-phase filter, channel skew and fixture inertia corrected, velocity (and
+acceleration) derived where needed, and the record cut into whole steady-state drive cycles
+with the start-up transient dropped. Each step is recorded in ``steps`` only after it
+succeeded.
+
+Choices, and why:
+
+- Drift is removed as a quadratic in time fitted *jointly* with the drive sinusoid, so the
+  sinusoid does not leak into the trend.
+- Both channels go through one zero-phase Butterworth low-pass (order 4, second-order
+  sections, forward-backward: zero phase, squared magnitude) at ``min(5 f0, 0.45 fs)``; its
+  gain at ``f0`` is 1 within 1e-5 and, being identical for force and displacement, cancels in
+  every stiffness and damping ratio. Filtering one channel only would bias both K and C. The
+  edge is a compromise: velocity derived from noisy displacement carries noise growing as
+  ``f^3/2`` up to the edge, which biases regression-based C low by the noise-to-signal power
+  ratio (0.6 % at 19 Hz with a 10 f0 edge and 30 dB SNR, 0.08 % with 5 f0); harmonics 2-4
+  pass nearly unchanged and the diagnostics divide the known gain ``|H(k f0)|^2`` out.
+- No high-pass: the thesis high-passed against drift, but a high-pass near the drive
+  frequency rings for several cycles at each end of the record (and after the start-up
+  ramp), which corrupts those cycles' K and C by up to percents. Drift is removed by the
+  fitted trend instead, and every per-cycle estimator carries its own cycle mean.
+- Velocity from displacement: central difference of the filtered displacement, which has no
+  phase error at all (its response ``i sin(w dt)/dt`` is purely imaginary); its gain error
+  ``sin(w dt)/(w dt) - 1`` (-6e-4 at 19 Hz and 2 kHz) is divided out at ``f0``.
+- Whole cycles start at the displacement maxima of the fitted drive, where the velocity is zero,
+  so a loop that is one sample short or long changes its area only to second order.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy import signal
+from scipy.fft import next_fast_len, rfft
+from scipy.interpolate import make_interp_spline
+
+from labdata.errors import InputError
+
+from .lsq import batched_lstsq, lstsq
+
+__all__ = ["Conditioned", "condition", "estimate_frequency", "velocity_from_displacement",
+           "acceleration_from_displacement", "lowpass_sos", "check_clipping",
+           "correct_channel_skew", "cycle_samples", "zero_phase_filter", "MIN_CYCLES",
+           "FREQUENCY_TOLERANCE"]
+
+MIN_CYCLES = 5
+FREQUENCY_TOLERANCE = 0.02  # relative disagreement allowed between data and metadata
+_GAP_FACTOR = 1.5           # an interval this many times the median one is a gap
+_JITTER_TOL = 1e-3          # relative spread of intervals that calls for resampling
+
+
+@dataclass
+class Conditioned:
+    """Conditioned signals of one record (uniform grid; whole cycles in ``cycles``).
+
+    Attributes
+    ----------
+    time_s, displacement_mm, force_kN, velocity_mm_s, acceleration_mm_s2 : ndarray
+        Uniform, drift-free, low-passed signals (force corrected for skew and fixture mass).
+    valid : ndarray of bool
+        Samples not affected by gaps, NaNs or filter edges.
+    frequency_hz : float
+        Drive frequency estimated from the displacement. [Hz]
+    sample_rate_hz : float
+        Sample rate of the uniform grid. [Hz]
+    phase_rad : float
+        Phase of the drive: ``x ~ X cos(w (t - time_ref_s) - phase)``. [rad]
+    time_ref_s : float
+        Time origin of ``phase_rad``. [s]
+    cycles : ndarray of int, shape (n, 2)
+        ``[start, stop)`` sample indices of the whole steady-state cycles kept.
+    cycle_amplitude_mm : ndarray
+        Displacement amplitude of each kept cycle. [mm]
+    amplitude_mm : float
+        Measured displacement amplitude (median over kept cycles). [mm]
+    mean_force_kN, mean_displacement_mm : float
+        Static force (measured preload) and mean position. [kN], [mm]
+    band_hz : tuple of float
+        Pass band of the filter. [Hz]
+    sos : ndarray
+        The filter's second-order sections (applied forward and backward).
+    filter_rate_hz : float
+        Sample rate the filter ran at (before decimation). [Hz]
+    decimation : int
+        Decimation factor applied after filtering. [-]
+    full_rate : tuple of ndarray
+        Filtered displacement [mm] and velocity [mm/s] before decimation (sample ``j`` of the
+        decimated grid is sample ``j * decimation`` here).
+    dropped_cycles : dict
+        Counts of cycles dropped, by reason.
+    steps : list of str
+        Processing steps applied, in order.
+    """
+
+    time_s: np.ndarray
+    displacement_mm: np.ndarray
+    force_kN: np.ndarray
+    velocity_mm_s: np.ndarray
+    acceleration_mm_s2: np.ndarray
+    valid: np.ndarray
+    frequency_hz: float
+    sample_rate_hz: float
+    phase_rad: float
+    time_ref_s: float
+    cycles: np.ndarray
+    cycle_amplitude_mm: np.ndarray
+    amplitude_mm: float
+    mean_force_kN: float
+    mean_displacement_mm: float
+    band_hz: tuple
+    sos: np.ndarray = None
+    filter_rate_hz: float = None
+    decimation: int = 1
+    full_rate: tuple = None
+    channel_skew_s: float = 0.0
+    fixture_mass_kg: float = 0.0
+    dropped_cycles: dict = field(default_factory=dict)
+    steps: list = field(default_factory=list)
+    name: str = "record"
+    _trig: tuple = field(default=None, repr=False)
+
+    @property
+    def omega(self) -> float:
+        """Drive angular frequency. [rad/s]"""
+        return 2 * np.pi * self.frequency_hz
+
+    @property
+    def n_cycles(self) -> int:
+        return int(len(self.cycles))
+
+    def filter_gain(self, frequency_hz):
+        """Gain of the forward-backward filter (``|H|^2``) at ``frequency_hz`` [Hz]."""
+        _, h = signal.sosfreqz(self.sos, worN=np.atleast_1d(frequency_hz),
+                               fs=self.filter_rate_hz or self.sample_rate_hz)
+        return np.abs(h) ** 2
+
+    def filtered_regressors(self, funcs):
+        """Nonlinear regressors ``g(x, xdot)`` band-limited exactly like the force.
+
+        Each ``g`` is evaluated at the filter's full rate on the filtered displacement and
+        velocity, passed through the same zero-phase low-pass and decimated like the
+        channels, so that ``filt(F) = sum b_j filt(g_j)`` holds for ``F = sum b_j g_j``.
+
+        Parameters
+        ----------
+        funcs : sequence of callables ``g(x_mm, v_mm_s) -> ndarray``
+
+        Returns
+        -------
+        ndarray, shape (n_samples, len(funcs))
+        """
+        x, v = self.full_rate if self.full_rate is not None else (self.displacement_mm,
+                                                                  self.velocity_mm_s)
+        raw = np.column_stack([g(x, v) for g in funcs])
+        out = zero_phase_filter(self.sos, raw, self.filter_rate_hz or self.sample_rate_hz,
+                                self.frequency_hz)
+        return out[::self.decimation]
+
+    def cycle_index(self):
+        """Sample indices of the kept cycles and the cycle label of each."""
+        return cycle_samples(self.cycles)
+
+    @property
+    def theta(self) -> np.ndarray:
+        """Drive phase ``w (t - time_ref_s)`` of every sample. [rad]"""
+        if self._trig is None:
+            self._make_trig()
+        return self._trig[0]
+
+    @property
+    def cos_theta(self) -> np.ndarray:
+        if self._trig is None:
+            self._make_trig()
+        return self._trig[1]
+
+    @property
+    def sin_theta(self) -> np.ndarray:
+        if self._trig is None:
+            self._make_trig()
+        return self._trig[2]
+
+    def _make_trig(self):
+        th = self.omega * (self.time_s - self.time_ref_s)
+        self._trig = (th, np.cos(th), np.sin(th))
+
+
+def cycle_samples(bounds):
+    """Sample indices covered by ``[start, stop)`` rows of ``bounds`` and their row labels."""
+    lengths = bounds[:, 1] - bounds[:, 0]
+    labels = np.repeat(np.arange(len(lengths)), lengths)
+    offsets = np.repeat(bounds[:, 0] - np.concatenate(([0], np.cumsum(lengths)[:-1])), lengths)
+    return np.arange(int(lengths.sum())) + offsets, labels
+
+
+# ------------------------------------------------------------------ elementary operations
+def lowpass_sos(frequency_hz, sample_rate_hz, order=4):
+    """The low-pass used for every channel.
+
+    Parameters
+    ----------
+    frequency_hz : float
+        Drive frequency f0. [Hz]
+    sample_rate_hz : float
+        Sample rate fs. [Hz]
+    order : int
+        Butterworth order. [-]
+
+    Returns
+    -------
+    sos : ndarray
+        Second-order sections.
+    band : tuple of float
+        ``(0, min(5 f0, 0.45 fs))``. [Hz]
+    """
+    hi = min(5.0 * frequency_hz, 0.45 * sample_rate_hz)
+    return signal.butter(order, hi, btype="lowpass", fs=sample_rate_hz, output="sos"), (0.0, hi)
+
+
+def zero_phase_filter(sos, data, sample_rate_hz, frequency_hz):
+    """Forward-backward SOS filtering along axis 0, padded by half a drive cycle (odd
+    extension: value and slope continuous at the ends)."""
+    pad = min(int(0.5 * sample_rate_hz / frequency_hz), data.shape[0] - 1)
+    return signal.sosfiltfilt(sos, data, axis=0, padtype="odd", padlen=pad)
+
+
+def velocity_from_displacement(x_mm, sample_rate_hz, frequency_hz):
+    """Velocity by central differences, gain-corrected at the drive frequency.
+
+    Parameters
+    ----------
+    x_mm : ndarray
+        Displacement on a uniform grid (filtered). [mm]
+    sample_rate_hz : float
+        Sample rate. [Hz]
+    frequency_hz : float
+        Drive frequency at which the gain is made exact. [Hz]
+
+    Returns
+    -------
+    ndarray
+        Velocity. [mm/s]
+
+    Notes
+    -----
+    ``v_i = (x_{i+1} - x_{i-1}) / (2 dt) * (w dt) / sin(w dt)``. The central difference has the
+    response ``i sin(w dt) / dt``: zero phase error at every frequency; the factor makes its gain
+    exact at ``w = 2 pi f0``. At the end samples one-sided differences are used (those samples
+    lie outside the kept cycles).
+    """
+    dt = 1.0 / sample_rate_hz
+    wdt = 2 * np.pi * frequency_hz * dt
+    return np.gradient(x_mm, dt) * (wdt / np.sin(wdt))
+
+
+def acceleration_from_displacement(x_mm, sample_rate_hz, frequency_hz):
+    """Acceleration by the three-point second difference, gain-corrected at ``f0``.
+
+    Parameters
+    ----------
+    x_mm : ndarray
+        Displacement on a uniform grid (filtered). [mm]
+    sample_rate_hz : float
+        Sample rate. [Hz]
+    frequency_hz : float
+        Drive frequency. [Hz]
+
+    Returns
+    -------
+    ndarray
+        Acceleration. [mm/s^2]
+
+    Notes
+    -----
+    ``a_i = (x_{i+1} - 2 x_i + x_{i-1}) / dt^2 * ((w dt / 2) / sin(w dt / 2))^2``; the stencil's
+    response ``-(2 sin(w dt/2)/dt)^2`` is real (no phase error).
+    """
+    dt = 1.0 / sample_rate_hz
+    half = np.pi * frequency_hz * dt
+    a = np.empty_like(x_mm)
+    a[1:-1] = (x_mm[2:] - 2 * x_mm[1:-1] + x_mm[:-2]) / dt**2
+    a[0], a[-1] = a[1], a[-2]
+    return a * (half / np.sin(half)) ** 2
+
+
+def _harmonic_design(t, omega, poly=0):
+    cols = [np.ones_like(t)] + [t**p for p in range(1, poly + 1)]
+    cols += [np.cos(omega * t), np.sin(omega * t)]
+    return np.column_stack(cols)
+
+
+def estimate_frequency(time_s, x, f_min_hz=0.5):
+    """Drive frequency of a (uniformly sampled) displacement record.
+
+    Parameters
+    ----------
+    time_s : ndarray
+        Uniform sample times. [s]
+    x : ndarray
+        Displacement. [mm]
+    f_min_hz : float
+        Lowest frequency searched (drift lies below). [Hz]
+
+    Returns
+    -------
+    frequency_hz : float
+    amplitude_mm : float
+        Amplitude of the spectral peak's sinusoid. [mm]
+    residual_rms_mm : float
+        RMS of everything else (noise, harmonics, drift beyond linear). [mm]
+
+    Notes
+    -----
+    Peak of the Hann-windowed, twice zero-padded spectrum of the linearly detrended record,
+    refined by parabolic interpolation of the log magnitude (error well below 1e-3 of a bin
+    for a clean peak). `condition` refines it further by Gauss-Newton on the steady cycles.
+    """
+    n = len(x)
+    dt = (time_s[-1] - time_s[0]) / (n - 1)
+    tc = time_s - time_s.mean()
+    slope = float(np.dot(tc, x) / np.dot(tc, tc))  # tc is centred: closed-form line fit
+    xd = x - x.mean() - slope * tc
+    nfft = next_fast_len(2 * n)
+    win = np.hanning(n)
+    spec = np.abs(rfft(xd * win, nfft))
+    freqs = np.arange(len(spec)) / (nfft * dt)
+    spec[freqs < f_min_hz] = 0.0
+    k = int(np.argmax(spec))
+    shift = 0.0
+    if 0 < k < len(spec) - 1 and spec[k - 1] > 0 and spec[k + 1] > 0:
+        la, lb, lc = np.log(spec[k - 1]), np.log(spec[k]), np.log(spec[k + 1])
+        denom = la - 2 * lb + lc
+        shift = 0.5 * (la - lc) / denom if denom else 0.0
+        peak = np.exp(lb - 0.25 * (la - lc) * shift)
+    else:
+        peak = spec[k]
+    amp = float(2 * peak / win.sum())
+    resid = float(np.sqrt(max(np.var(xd) - amp**2 / 2, 0.0)))
+    return float((k + shift) / (nfft * dt)), amp, resid
+
+
+def check_clipping(force_kN, name="record", channel="force_kN", min_fraction=0.002):
+    """Raise `InputError` when a channel sits on a rail while the drive keeps going.
+
+    A clipped channel spends many samples at exactly its extreme value while the fitted
+    fundamental overshoots that value. Quantisation alone puts a few samples per cycle at the
+    extreme but never lets the fundamental overshoot it by more than a few steps, so both
+    conditions are required.
+
+    Parameters
+    ----------
+    force_kN : ndarray
+        Raw channel (uniformly sampled). [kN]
+    name : str
+        Record name for the message.
+    channel : str
+        Channel name for the message.
+    min_fraction : float
+        Fraction of samples at one rail that counts as clipping. [-]
+    """
+    f = np.asarray(force_kN, float)
+    n = len(f)
+    fmax, fmin = float(f.max()), float(f.min())
+    span = fmax - fmin
+    if span == 0:
+        return
+    need = max(5, min_fraction * n)
+    # fast exit: a channel that is not clipped rarely repeats its extreme value; 1e-3 of the
+    # span is far more than any quantisation step of a usable DAQ
+    near = 1e-3 * span
+    if (np.count_nonzero(f >= fmax - near) < need
+            and np.count_nonzero(f <= fmin + near) < need):
+        return
+    d = np.abs(np.diff(np.unique(f)))
+    step = float(d.min()) if len(d) else 0.0
+    tol = max(1e-9 * span, 0.5 * step)
+    tc = np.arange(n) - n / 2.0
+    # the fundamental: strongest spectral line
+    spec = np.abs(np.fft.rfft(f - f.mean()))
+    k = int(np.argmax(spec[1:])) + 1
+    w = 2 * np.pi * k / n
+    design = np.column_stack([np.ones(n), tc, np.cos(w * tc), np.sin(w * tc)])
+    coef = lstsq(design, f)
+    fit = design @ coef
+    amp = float(np.hypot(coef[2], coef[3]))
+    for side, extreme, at_rail, overshoot in (
+            ("upper", f.max(), f >= f.max() - tol, fit.max() - f.max()),
+            ("lower", f.min(), f <= f.min() + tol, f.min() - fit.min())):
+        count = int(at_rail.sum())
+        if count >= need and overshoot > max(3 * step, 0.02 * amp):
+            unit = channel.rsplit("_", 1)[-1] if "_" in channel else ""
+            reach = extreme + (overshoot if side == "upper" else -overshoot)
+            raise InputError(
+                f"{name}: channel {channel!r} is clipped at its {side} rail {extreme:.6g} {unit} "
+                f"({count} samples, {100 * count / n:.1f} % of the record, sit on it while the "
+                f"drive sinusoid would reach {reach:.6g} {unit}); stiffness and damping from a "
+                "clipped channel would be wrong")
+
+
+def correct_channel_skew(time_s, force_kN, skew_s):
+    """Force at the displacement instants, given force sampled ``skew_s`` later.
+
+    Parameters
+    ----------
+    time_s : ndarray
+        Displacement sample instants. [s]
+    force_kN : ndarray
+        Force, each sample taken at ``time_s + skew_s``. [kN]
+    skew_s : float
+        Channel skew. [s]
+
+    Returns
+    -------
+    ndarray
+        Force interpolated (cubic spline) at ``time_s``. [kN]
+    """
+    spline = make_interp_spline(time_s + skew_s, force_kN, k=3)
+    return spline(time_s)
+
+
+# ------------------------------------------------------------------ the pipeline
+def _as_float(a, what, name):
+    arr = np.asarray(a, dtype=float)
+    if arr.ndim != 1:
+        raise InputError(f"{name}: {what} must be one-dimensional, got shape {arr.shape}")
+    return arr
+
+
+def condition(time_s, displacement_mm, force_kN, *, frequency_hz=None, velocity_mm_s=None,
+              channel_skew_s=0.0, fixture_mass_kg=0.0, min_cycles=MIN_CYCLES,
+              frequency_tolerance=FREQUENCY_TOLERANCE, commanded_amplitude_mm=None,
+              name="record"):
+    """Condition one actuator test.
+
+    Parameters
+    ----------
+    time_s : array
+        Sample instants (jitter and gaps allowed). [s]
+    displacement_mm : array
+        Displacement, positive compressing the specimen. [mm]
+    force_kN : array
+        Load-cell force, same sign convention. [kN]
+    frequency_hz : float, optional
+        Drive frequency from the metadata; checked against the data. [Hz]
+    velocity_mm_s : array, optional
+        Measured velocity (filtered like the other channels); derived when absent. [mm/s]
+    channel_skew_s : float
+        Force sampled this long after displacement (metadata); corrected. [s]
+    fixture_mass_kg : float
+        Mass between load cell and specimen; its inertia ``m xddot`` is subtracted. [kg]
+    min_cycles : int
+        Fewest whole steady-state cycles accepted. [-]
+    frequency_tolerance : float
+        Relative disagreement allowed between data and ``frequency_hz``. [-]
+    commanded_amplitude_mm : float, optional
+        Only recorded (results are labelled by the measured amplitude). [mm]
+    name : str
+        Record name used in error messages.
+
+    Returns
+    -------
+    Conditioned
+
+    Raises
+    ------
+    InputError
+        Unequal or too short channels, non-increasing time, no motion, clipped force, a drive
+        frequency that disagrees with the metadata, fewer than ``min_cycles`` steady cycles.
+
+    Notes
+    -----
+    Fixture inertia: the load cell pushes the fixture mass ``m`` that pushes the specimen, so
+    ``F_measured - F_specimen = m xddot`` and ``F_specimen = F_measured - m xddot``
+    (``kg mm/s^2 = 1e-6 kN``). Uncorrected, the apparent stiffness is ``K - m w^2``.
+    """
+    t = _as_float(time_s, "time_s", name)
+    x = _as_float(displacement_mm, "displacement_mm", name)
+    f = _as_float(force_kN, "force_kN", name)
+    v_in = None if velocity_mm_s is None else _as_float(velocity_mm_s, "velocity_mm_s", name)
+    if not (len(t) == len(x) == len(f)) or (v_in is not None and len(v_in) != len(t)):
+        raise InputError(f"{name}: channels differ in length (time_s {len(t)}, displacement_mm "
+                         f"{len(x)}, force_kN {len(f)})")
+    steps = []
+    finite = np.isfinite(t) & np.isfinite(x) & np.isfinite(f)
+    if v_in is not None:
+        finite &= np.isfinite(v_in)
+    n_nan = int((~finite).sum())
+    if n_nan:
+        t, x, f = t[finite], x[finite], f[finite]
+        v_in = None if v_in is None else v_in[finite]
+        steps.append(f"dropped {n_nan} samples with NaN (treated as a gap)")
+    if len(t) < 64:
+        raise InputError(f"{name}: only {len(t)} valid samples; an actuator test needs at "
+                         f"least {min_cycles} whole cycles of many samples each")
+    dt_all = np.diff(t)
+    if np.any(dt_all <= 0):
+        i = int(np.argmax(dt_all <= 0))
+        raise InputError(f"{name}: time_s is not increasing at sample {i + 1} "
+                         f"({t[i]:.6g} s then {t[i + 1]:.6g} s)")
+    if np.ptp(x) == 0:
+        raise InputError(f"{name}: displacement_mm shows no motion (constant {x[0]:.6g} mm); "
+                         "stiffness and damping need a driven displacement")
+    if np.ptp(f) == 0:
+        raise InputError(f"{name}: force_kN is constant ({f[0]:.6g} kN): the load cell shows no "
+                         "response to the drive (disconnected or saturated channel?)")
+    dt = float(np.median(dt_all))
+    fs = 1.0 / dt
+    gap = dt_all > _GAP_FACTOR * dt
+    if float(dt_all.max() - dt_all.min()) < 1e-6 * dt:
+        jitter = 0.0  # the common case: a uniform clock
+    else:
+        jitter = float(np.std(dt_all[~gap]) / dt) if np.any(~gap) else 0.0
+
+    # --- uniform grid (and skew correction in the same interpolation) ---------------------
+    skew = float(channel_skew_s or 0.0)
+    if gap.any() or jitter > _JITTER_TOL or skew:
+        tu = t[0] + dt * np.arange(int(np.floor((t[-1] - t[0]) / dt)) + 1)
+        valid = np.ones(len(tu), bool)
+        if gap.any():
+            for i in np.flatnonzero(gap):
+                valid[(tu > t[i]) & (tu < t[i + 1])] = False
+            steps.append(f"{int(gap.sum())} time gaps ({int((~valid).sum())} samples) marked "
+                         "invalid")
+        xu = make_interp_spline(t, x, k=3)(tu)
+        fu = make_interp_spline(t + skew, f, k=3)(tu)
+        vu = None if v_in is None else make_interp_spline(t, v_in, k=3)(tu)
+        if skew:
+            valid &= (tu >= t[0] + max(skew, 0) + 2 * dt) & (tu <= t[-1] + min(skew, 0) - 2 * dt)
+            steps.append(f"force re-sampled at the displacement instants (channel skew "
+                         f"{skew * 1e3:.4g} ms corrected)")
+        if jitter > _JITTER_TOL:
+            steps.append(f"resampled to a uniform {fs:.6g} Hz grid (sample-interval jitter "
+                         f"{100 * jitter:.2g} %)")
+        t, x, f, v_in = tu, xu, fu, vu
+    else:
+        valid = np.ones(len(t), bool)
+        t = t[0] + dt * np.arange(len(t))
+
+    # --- drive frequency, motion and clipping checks --------------------------------------
+    f_est, x_amp, x_res = estimate_frequency(t[valid], x[valid])
+    if x_amp < 1e-4 or x_amp < 3.0 * x_res:
+        raise InputError(f"{name}: displacement_mm shows no drive motion: the strongest "
+                         f"sinusoid ({f_est:.3g} Hz) has amplitude {x_amp:.3g} mm against "
+                         f"{x_res:.3g} mm RMS of everything else")
+    if frequency_hz is not None and np.isfinite(frequency_hz):
+        rel = abs(f_est - frequency_hz) / frequency_hz
+        if rel > frequency_tolerance:
+            raise InputError(f"{name}: the displacement oscillates at {f_est:.4g} Hz but the "
+                             f"metadata frequency_hz is {frequency_hz:.4g} Hz ({100 * rel:.1f} % "
+                             f"apart; tolerance {100 * frequency_tolerance:g} %)")
+    steps.append(f"drive frequency {f_est:.6g} Hz estimated from the displacement")
+    check_clipping(f[valid], name=name, channel="force_kN")
+    check_clipping(x[valid], name=name, channel="displacement_mm")
+    omega = 2 * np.pi * f_est
+    cycles_total = (t[-1] - t[0]) * f_est
+    if cycles_total < min_cycles + 2:
+        raise InputError(f"{name}: the record holds {cycles_total:.1f} drive cycles; at least "
+                         f"{min_cycles} whole steady-state cycles (plus one at each end for the "
+                         "filter) are needed")
+
+    # --- identical zero-phase low-pass on every channel ----------------------------------
+    # (on the raw channels: offsets and drift pass the low-pass unchanged and are removed
+    # after decimation, where the trend fit is cheap)
+    sos, band = lowpass_sos(f_est, fs)
+    chans = np.column_stack([x, f] + ([v_in] if v_in is not None else []))
+    chans = zero_phase_filter(sos, chans, fs, f_est)
+    steps.append(f"zero-phase Butterworth low-pass at {band[1]:.4g} Hz (order 4, "
+                 "forward-backward) on all channels")
+    if not valid.all():
+        # a gap's interpolated samples smear over the filter's memory: ~one cycle each side
+        reach = int(np.ceil(fs / f_est))
+        bad = np.convolve((~valid).astype(float), np.ones(2 * reach + 1), mode="same") > 0
+        valid = valid & ~bad
+    x_full = chans[:, 0]
+    acc_full = acceleration_from_displacement(x_full, fs, f_est)
+    if v_in is not None:
+        v_full = chans[:, 2]
+        steps.append("measured velocity channel used (filtered like the others)")
+    else:
+        v_full = velocity_from_displacement(x_full, fs, f_est)
+        steps.append("velocity from the filtered displacement (central difference, gain "
+                     "corrected at the drive frequency)")
+
+    # --- decimation: after the low-pass the band ends at 5 f0, so ~40 samples per cycle
+    # carry all of it; velocity and acceleration were taken at the full rate first
+    t_ref = float(t[valid].mean())
+    tc_full = t - t_ref
+    span = max(float(np.ptp(tc_full)), dt)
+    fs_filter = fs
+    q = max(1, int(fs // (40.0 * f_est)))
+    t, tc, valid = t[::q], tc_full[::q], valid[::q]
+    xf, ff, vf, acc = x_full[::q], chans[::q, 1], v_full[::q], acc_full[::q]
+    if q > 1:
+        fs = fs / q
+        steps.append(f"decimated by {q} to {fs:.6g} Hz after the low-pass (no aliasing: the "
+                     "filter passes nothing above 5 f0)")
+
+    # --- drift: quadratic trend fitted jointly with the drive sinusoid --------------------
+    u = tc / span
+    design = np.column_stack([np.ones_like(u), u, u**2, np.cos(omega * tc), np.sin(omega * tc)])
+    sig = np.column_stack([xf, ff] + ([vf] if v_in is not None else []))
+    coef = lstsq(design[valid], sig[valid])
+    trend = design[:, :3] @ coef[:3]
+    xf, ff = xf - trend[:, 0], ff - trend[:, 1]
+    cx = coef[:3, 0]
+    if v_in is not None:
+        vf = vf - trend[:, 2]
+    else:  # the derived velocity carries the trend's derivative
+        vf = vf - (cx[1] + 2 * cx[2] * u) / span
+    acc = acc - 2 * cx[2] / span**2
+    steps.append("mean and quadratic drift removed (fitted jointly with the drive sinusoid)")
+    if fixture_mass_kg:
+        ff = ff - 1e-6 * fixture_mass_kg * acc
+        steps.append(f"fixture inertia removed: F - m a with m = {fixture_mass_kg:g} kg")
+    uf = tc_full / span
+    full = (x_full - (cx[0] + cx[1] * uf + cx[2] * uf * uf),
+            v_full - (_trend_v_full(coef, uf, span) if v_in is not None
+                      else (cx[1] + 2 * cx[2] * uf) / span))
+
+    # --- whole cycles from displacement maximum to maximum -------------------------------
+    bounds, amps, dropped, phase = _select_cycles(xf, tc, omega, valid, fs, name, min_cycles)
+    # refine the frequency on the steady cycles only (the ramp biases a whole-record fit)
+    sl = slice(bounds[0, 0], bounds[-1, 1])
+    omega = _refine_omega(tc[sl], xf[sl], valid[sl], omega)
+    f_est = omega / (2 * np.pi)
+    bounds, amps, dropped, phase = _select_cycles(xf, tc, omega, valid, fs, name, min_cycles,
+                                                  span=sl)
+    if len(bounds) < min_cycles:
+        raise InputError(f"{name}: only {len(bounds)} whole steady-state cycles after dropping "
+                         f"the start-up transient, gaps and filter edges (need at least "
+                         f"{min_cycles}; record holds {cycles_total:.1f} cycles)")
+    # static force and position: trend plus residual mean over the kept whole cycles
+    kept, _ = cycle_samples(bounds)
+    trend_kept = trend[kept]
+    # (per-cycle constant of a [1, cos, sin] fit: a plain sample mean over a cycle of
+    # non-integer length carries a fraction of the sinusoid)
+    labels = np.repeat(np.arange(len(bounds)), bounds[:, 1] - bounds[:, 0])
+    cth, sth = np.cos(omega * tc[kept]), np.sin(omega * tc[kept])
+    const = [batched_lstsq((np.ones_like(cth), cth, sth), ch[kept], labels, len(bounds))[:, 0]
+             for ch in (xf, ff)]
+    mean_x = float(trend_kept[:, 0].mean() + const[0].mean())
+    mean_f = float(trend_kept[:, 1].mean() + const[1].mean())
+    steps.append(f"{len(bounds)} whole steady-state cycles kept (dropped: "
+                 + ", ".join(f"{v} {k}" for k, v in dropped.items() if v) + ")")
+    return Conditioned(time_s=t, displacement_mm=xf, force_kN=ff, velocity_mm_s=vf,
+                       acceleration_mm_s2=acc, valid=valid, frequency_hz=f_est,
+                       sample_rate_hz=fs, phase_rad=phase, time_ref_s=t_ref,
+                       cycles=bounds, cycle_amplitude_mm=amps, amplitude_mm=float(np.median(amps)),
+                       mean_force_kN=mean_f, mean_displacement_mm=mean_x, band_hz=band, sos=sos,
+                       filter_rate_hz=fs_filter, decimation=q, full_rate=full,
+                       channel_skew_s=skew, fixture_mass_kg=float(fixture_mass_kg or 0.0),
+                       dropped_cycles=dropped, steps=steps, name=name)
+
+
+def _trend_v_full(coef, u, span):
+    """Quadratic trend of a measured velocity channel at the full rate. [mm/s]"""
+    c = coef[:3, 2]
+    return c[0] + c[1] * u + c[2] * u * u
+
+
+def _refine_omega(t, x, valid, omega, iterations=2):
+    t, x = t[valid], x[valid]
+    t = t - t.mean()
+    u = t / max(float(np.ptp(t)), 1e-12)
+    one = np.ones_like(t)
+    for _ in range(iterations):
+        c, s = np.cos(omega * t), np.sin(omega * t)
+        coef = lstsq(np.column_stack([c, s, t * c, t * s, one, u, u * u]), x)
+        a, b, cc, dd = coef[:4]
+        omega += (cc * b - dd * a) / (a * a + b * b)
+    return float(omega)
+
+
+def _select_cycles(xf, tc, omega, valid, fs, name, min_cycles, span=None):
+    # the drive phase from the steady span only: the start-up ramp's envelope biases it
+    use = valid.copy()
+    if span is not None:
+        use[:span.start] = False
+        use[span.stop:] = False
+    c, s = np.cos(omega * tc[use]), np.sin(omega * tc[use])
+    a_c, b_s = lstsq(np.column_stack([c, s, np.ones_like(c)]), xf[use])[:2]
+    phase = float(np.arctan2(b_s, a_c))  # x ~ A cos(w tc - phase)
+    k0 = int(np.ceil((omega * tc[0] - phase) / (2 * np.pi)))
+    k1 = int(np.floor((omega * tc[-1] - phase) / (2 * np.pi)))
+    starts = np.round(((phase + 2 * np.pi * np.arange(k0, k1 + 1)) / omega - tc[0]) * fs)
+    starts = starts.astype(int)
+    starts = starts[(starts >= 0) & (starts < len(tc))]
+    bounds = np.column_stack([starts[:-1], starts[1:]])
+    dropped = {"edge": 0, "invalid": 0, "transient": 0, "off_amplitude": 0}
+    if len(bounds) > 2:  # filter edges: never use the first and last cycle
+        bounds = bounds[1:-1]
+        dropped["edge"] = 2
+    if len(bounds):
+        cum = np.concatenate(([0], np.cumsum(~valid)))
+        ok_valid = (cum[bounds[:, 1]] - cum[bounds[:, 0]]) == 0
+    else:
+        ok_valid = np.zeros(0, bool)
+    dropped["invalid"] = int((~ok_valid).sum())
+    bounds = bounds[ok_valid]
+    if len(bounds) == 0:
+        raise InputError(f"{name}: no whole cycle free of gaps and filter edges; at least "
+                         f"{min_cycles} are needed")
+    amps = _cycle_amplitudes(xf, tc, omega, bounds)
+    late = amps[len(amps) // 2:]
+    ref = float(np.median(late))
+    spread = float(np.median(np.abs(late - ref)))
+    tol = max(0.005 * ref, 6 * 1.4826 * spread)
+    off = np.abs(amps - ref) > tol
+    n_lead = int(np.argmax(~off)) if (~off).any() else len(off)
+    keep = np.zeros(len(bounds), bool)
+    # the cycle right after a detected transient still carries the filter's settling
+    keep[n_lead + (1 if n_lead else 0):] = True
+    keep &= ~off
+    dropped["transient"] = n_lead + (1 if n_lead else 0)
+    dropped["off_amplitude"] = int(off[n_lead:].sum())
+    return bounds[keep], amps[keep], dropped, phase
+
+
+def _cycle_amplitudes(x, tc, omega, bounds):
+    idx, labels = cycle_samples(bounds)
+    c, s = np.cos(omega * tc[idx]), np.sin(omega * tc[idx])
+    coef = batched_lstsq((np.ones_like(c), c, s), x[idx], labels, len(bounds))
+    return np.hypot(coef[:, 1], coef[:, 2])

@@ -1,0 +1,57 @@
+"""Small least-squares kernels used on every record (normal equations, column-scaled).
+
+``numpy.linalg.lstsq`` (SVD) costs milliseconds per call on a 20,000 x 7 design; the
+designs here are well conditioned once their columns are scaled to unit norm, so the
+normal equations are accurate to ~1e-12 and an order of magnitude faster.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+__all__ = ["lstsq", "batched_lstsq"]
+
+
+def lstsq(design, y):
+    """Least-squares coefficients of ``y ~ design`` (``y`` may have several columns).
+
+    Parameters
+    ----------
+    design : ndarray, shape (n, k)
+        Regressors. [-]
+    y : ndarray, shape (n,) or (n, m)
+        Responses. [-]
+    """
+    scale = np.sqrt(np.einsum("ij,ij->j", design, design))
+    scale[scale == 0] = 1.0
+    a = design / scale
+    coef = np.linalg.solve(a.T @ a, a.T @ y)
+    return coef / (scale[:, None] if coef.ndim == 2 else scale)
+
+
+def batched_lstsq(columns, y, labels, n_groups):
+    """Per-group least squares through the normal equations, all groups at once.
+
+    Parameters
+    ----------
+    columns : sequence of ndarray, each shape (n,)
+        Regressors. [-]
+    y : ndarray, shape (n,)
+        Response. [-]
+    labels : ndarray of int, shape (n,)
+        Group of each observation (0 .. n_groups-1). [-]
+    n_groups : int
+        Number of groups. [-]
+
+    Returns
+    -------
+    ndarray, shape (n_groups, k)
+    """
+    k = len(columns)
+    g = np.empty((n_groups, k, k))
+    r = np.empty((n_groups, k))
+    for i in range(k):
+        r[:, i] = np.bincount(labels, columns[i] * y, minlength=n_groups)
+        for j in range(i, k):
+            g[:, i, j] = g[:, j, i] = np.bincount(labels, columns[i] * columns[j],
+                                                  minlength=n_groups)
+    return np.linalg.solve(g, r[..., None])[..., 0]
