@@ -1,0 +1,408 @@
+"""The per-run AE pipeline: records -> conditioned stack -> hits -> features -> events.
+
+`analyse_run` takes a run's AE (an `labdata.records.AEHits` or an obspy Stream
+with its side-car metadata) and returns an `AERunResult`: the hit table, the
+event table, a JSON-ready summary and the QC flags raised on the way. The
+settings live in one `AEConfig`; the result keeps it, with the record's
+provenance, so a number can be traced to how it was made.
+
+Pipeline (each step documented in its module):
+
+1. `acoustic.stack.stack_stream` -- validation, exact run-relative times;
+2. `acoustic.conditioning` -- linear detrend, zero-phase Butterworth band-pass
+   in two bands (detection: the thesis's 50-300 kHz; measurement: 20 kHz-1 MHz,
+   wide enough not to bias amplitude and energy of 50-300 kHz bursts, narrow
+   enough to reject the rig's < 10 kHz noise), preamp gain removed;
+3. noise floor per record from its pre-trigger samples (whole record when
+   continuous), then per channel the median over its records; the threshold is
+   ``threshold_sigma`` times the channel's detection-band noise;
+4. `acoustic.hits.threshold_hits` (HDT/PDT/HLT and overlap splitting);
+5. `acoustic.features.hit_features` (AIC onset, amplitude, energy, ...);
+6. `acoustic.events.associate` (coincidence over the four sensors), event
+   rate, energies and the b-value (`acoustic.bvalue`).
+
+QC flags raised here: ``dead_channel`` (from the stack), ``clipping``
+(records at the ADC rail; their hits are flagged and left out of the energy
+means), ``capped`` (a channel reached the DAQ's record cap: the event rate is a
+lower bound, censored), ``band_mismatch`` (the records' energy above the low
+corner lies mostly outside the analysis band), ``noisy_records``.
+"""
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass, field
+
+import numpy as np
+import pandas as pd
+
+from labdata.errors import InputError
+from labdata.records import QCFlag
+
+from .bvalue import aki_utsu_bvalue
+from .conditioning import (band_energy_fraction, condition_stack, detrend_linear, edge_samples,
+                           gain_factor, noise_floor)
+from .events import associate, event_rate, sliding_event_rate
+from .features import REFERENCE_V, hit_features
+from .hits import threshold_hits
+from .stack import stack_stream
+
+__all__ = ["AEConfig", "AERunResult", "analyse_run", "clipped_records", "summary_table",
+           "DEFAULT_MAX_RECORDS_PER_CHANNEL"]
+
+DEFAULT_MAX_RECORDS_PER_CHANNEL = 250   # the lab DAQ's cap
+
+
+@dataclass(frozen=True)
+class AEConfig:
+    """Settings of the AE pipeline (defaults: the lab's set-up).
+
+    Attributes
+    ----------
+    band_hz : tuple of float
+        Detection band. [Hz]
+    measure_band_hz : tuple of float
+        Band for amplitude, energy, MARSE, signal strength, peak frequency. [Hz]
+    corners : int
+        Butterworth corners of both filters. [-]
+    threshold_sigma : float
+        Threshold in multiples of the channel's detection-band noise RMS. [-]
+    threshold_min_v : float
+        Lowest threshold allowed, at the sensor. [V]
+    hdt_s, pdt_s, hlt_s : float
+        Hit definition, peak definition and hit lockout times. [s]
+    split : bool
+        Split hits at a new burst inside the coda.
+    pick_window_s : float
+        Noise before the first crossing given to the AIC picker. [s]
+    pick_on : {"auto", "detect", "measure"}
+        Band the AIC picker reads (see `acoustic.features.hit_features`).
+    pick_switch_ratio : float
+        Peak-to-noise ratio below which ``"auto"`` picks on the detection band. [-]
+    noise_guard_s : float
+        Pre-trigger samples left out of the noise floor just before the trigger. [s]
+    coincidence_window_s : float
+        Window after an event's first arrival that its other hits must fall in;
+        at least the largest inter-sensor travel time. [s]
+    min_channels : int
+        Channels an event needs. [-]
+    max_records_per_channel : int
+        The DAQ's cap; reaching it flags the run ``capped``. [-]
+    full_scale_v : float or None
+        ADC rail after the preamp (the lab's 10 V peak-to-peak: 5 V); ``None`` detects
+        clipping as a flat top at each record's own maximum. [V]
+    magnitude_bin : float
+        Magnitude bin of the b-value fit (dB_AE/20 units; 0 = unbinned). [-]
+    sliding_window_s, sliding_step_s : float
+        Sliding event-rate window and step. [s]
+    """
+
+    band_hz: tuple = (50e3, 300e3)
+    measure_band_hz: tuple = (20e3, 1e6)
+    corners: int = 4
+    threshold_sigma: float = 6.0
+    threshold_min_v: float = 0.0
+    hdt_s: float = 200e-6
+    pdt_s: float = 50e-6
+    hlt_s: float = 300e-6
+    split: bool = True
+    pick_window_s: float = 100e-6
+    pick_on: str = "auto"
+    pick_switch_ratio: float = 12.0
+    noise_guard_s: float = 50e-6
+    coincidence_window_s: float = 60e-6
+    min_channels: int = 2
+    max_records_per_channel: int = DEFAULT_MAX_RECORDS_PER_CHANNEL
+    full_scale_v: float | None = 5.0
+    magnitude_bin: float = 0.0
+    sliding_window_s: float = 1.0
+    sliding_step_s: float = 0.5
+
+    def to_dict(self) -> dict:
+        return {k: list(v) if isinstance(v, tuple) else v for k, v in asdict(self).items()}
+
+
+@dataclass
+class AERunResult:
+    """Results of one run (see `analyse_run`).
+
+    Attributes
+    ----------
+    run : str
+        Run id.
+    hits : pandas.DataFrame
+        One row per hit: ``row`` (trace in the stream), ``channel``, ``record`` (DAQ
+        record), ``start_sample``, ``end_sample``, ``peak_sample``, ``onset_sample``,
+        ``window_start_sample``, ``window_end_sample`` (indices in the record), the
+        features of `acoustic.features` (``arrival_ns`` ... ``peak_frequency_Hz``),
+        ``threshold_V``, and the flags ``split``, ``truncated`` (runs into the end of the
+        searched samples), ``onset_unknown`` (already above threshold where the search
+        starts: the coda of an earlier burst; joins no event), ``clipped``, ``near_edge``,
+        ``retrigger``, ``event`` (-1: none).
+    events : pandas.DataFrame
+        One row per event (coincident hits).
+    summary : dict
+        Per-run figures (JSON-ready; keys carry units).
+    qc : list of QCFlag
+        Findings.
+    config : AEConfig
+        The settings used.
+    noise : pandas.DataFrame
+        Noise floor and threshold per channel.
+    sliding_rate : pandas.DataFrame
+        Event rate in sliding windows.
+    """
+
+    run: str
+    hits: pd.DataFrame
+    events: pd.DataFrame
+    summary: dict
+    qc: list
+    config: AEConfig
+    noise: pd.DataFrame
+    sliding_rate: pd.DataFrame = field(default_factory=pd.DataFrame)
+
+    def to_dict(self, hits=False) -> dict:
+        out = {"run": self.run, "summary": self.summary,
+               "qc": [f.to_dict() for f in self.qc], "config": self.config.to_dict()}
+        if hits:
+            out["hits"] = self.hits
+        return out
+
+
+def clipped_records(raw, full_scale_v=None, run_length=3):
+    """Records that reach the ADC rail.
+
+    Parameters
+    ----------
+    raw : numpy.ndarray
+        ``(n_records, n_samples)`` raw records. [V]
+    full_scale_v : float, optional
+        ADC rail (5 V for 10 V peak-to-peak). Without it a record counts as clipped when
+        its largest magnitude repeats for ``run_length`` consecutive samples (a flat top).
+        [V]
+    run_length : int
+        Consecutive samples at the rail that make a clip. [samples]
+
+    Returns
+    -------
+    numpy.ndarray of bool
+        Per record.
+    """
+    a = np.abs(np.asarray(raw, dtype=float))
+    # 1e-3 below the rail: an ADC code or two under full scale still counts
+    top = a.max(axis=1) if full_scale_v is None else np.full(a.shape[0],
+                                                             float(full_scale_v) * 0.999)
+    out = np.zeros(a.shape[0], bool)
+    # only records with run_length samples at their top can hold a flat top
+    cand = np.flatnonzero((top > 0) & (np.sum(a >= top[:, None] * (1 - 1e-6), axis=1)
+                                       >= run_length))
+    for r in cand:
+        at = np.concatenate([[0], (a[r] >= top[r] * (1 - 1e-6)).astype(np.int8), [0]])
+        d = np.diff(at)
+        out[r] = np.max(np.flatnonzero(d == -1) - np.flatnonzero(d == 1)) >= run_length
+    return out
+
+
+def _pretrigger(meta, stack, cfg):
+    pts = meta.get("pretrigger_samples")
+    edge = edge_samples(min(cfg.band_hz[0], cfg.measure_band_hz[0]), stack.sampling_rate_hz)
+    if meta.get("continuous") or pts is None:
+        return None, edge
+    guard = int(round(cfg.noise_guard_s * stack.sampling_rate_hz))
+    i1 = int(pts) - guard
+    if i1 - edge < 256:
+        raise InputError(f"pretrigger_samples: {pts} pre-trigger samples leave {i1 - edge} "
+                         f"for the noise floor after the {edge}-sample filter edge and the "
+                         f"{guard}-sample guard; need at least 256")
+    return (edge, i1), edge
+
+
+def analyse_run(record, meta=None, config: AEConfig | None = None, *, gain_db=None,
+                drilling_window_s=None) -> AERunResult:
+    """Hits, events, event rate, energies and b-value of one run.
+
+    Parameters
+    ----------
+    record : labdata.records.AEHits or obspy.Stream
+        The run's AE: triggered records (one trace per channel per hit) or continuous
+        traces, volts after the preamp.
+    meta : dict, optional
+        Side-car metadata when ``record`` is a bare Stream (``gain_db``,
+        ``pretrigger_samples``, ``record_start_ns``, ``run``, ``continuous``, ...).
+    config : AEConfig, optional
+        Settings.
+    gain_db : float, optional
+        Preamp gain, overriding the metadata. [dB]
+    drilling_window_s : tuple of float, optional
+        Start and end of drilling from the run start, for the event rate; default
+        ``meta["drilling_window_s"]`` or the span of the records. [s]
+
+    Returns
+    -------
+    AERunResult
+
+    Raises
+    ------
+    InputError
+        Unusable input (see `acoustic.stack.stack_stream`), no preamp gain.
+    """
+    cfg = config or AEConfig()
+    if meta is None:
+        meta = dict(getattr(record, "meta", {}) or {})
+    source = getattr(record, "source", "<stream>")
+    run = str(meta.get("run") or getattr(record, "name", None) or "run")
+    gain = meta.get("gain_db") if gain_db is None else gain_db
+    if gain is None:
+        raise InputError(f"{source}: gain_db: the preamp gain is not in the metadata; pass "
+                         "gain_db (the lab's preamps: 20 dB)")
+    gain_factor(gain)
+    stack = stack_stream(record, meta, source=source)
+    qc: list[QCFlag] = list(stack.qc)
+    fs = stack.sampling_rate_hz
+    noise_win, edge = _pretrigger(meta, stack, cfg)
+    search = (edge, stack.n_samples - edge)
+    flat = stack.with_data(detrend_linear(stack.data))
+    det = condition_stack(flat, gain, cfg.band_hz, cfg.corners, detrend=False)
+    mea = condition_stack(flat, gain, cfg.measure_band_hz, cfg.corners, detrend=False)
+    n_det = noise_floor(det.data, noise_win)
+    n_mea = noise_floor(mea.data, noise_win)
+    dead_ch = {f.channel for f in qc if f.code == "dead_channel"}
+    dead = np.isin(stack.ids, list(dead_ch))
+    noise_rows = []
+    thr = np.zeros(stack.n_records)
+    sig_m = np.zeros(stack.n_records)
+    for ch in stack.channels:
+        sel = stack.ids == ch
+        nd, nm = float(np.median(n_det[sel])), float(np.median(n_mea[sel]))
+        t = max(cfg.threshold_sigma * nd, cfg.threshold_min_v)
+        thr[sel] = t if t > 0 else np.inf
+        sig_m[sel] = nm
+        noisy = int(np.sum(n_det[sel] > 3 * nd))
+        noise_rows.append({"channel": ch, "noise_rms_V": nd, "noise_rms_measure_V": nm,
+                           "threshold_V": t, "threshold_dB": 20 * np.log10(t / REFERENCE_V)
+                           if t > 0 else np.nan, "records": int(sel.sum()),
+                           "noisy_records": noisy, "dead": ch in dead_ch})
+        if noisy:
+            qc.append(QCFlag("noisy_records", "info",
+                             f"{noisy} of {int(sel.sum())} records on {ch} have a pre-trigger "
+                             f"noise above 3x the channel's median ({nd:.3g} V): an earlier "
+                             "burst's coda or interference; the channel median sets the "
+                             "threshold", ch, noisy))
+    thr[dead] = np.inf
+    clip = clipped_records(stack.data, meta.get("full_scale_v") or cfg.full_scale_v)
+    for ch in stack.channels:
+        nclip = int(np.sum(clip & (stack.ids == ch)))
+        if nclip:
+            qc.append(QCFlag("clipping", "warning",
+                             f"{nclip} records on {ch} reach the ADC rail; their hits' "
+                             "amplitude and energy are lower bounds and are left out of the "
+                             "energy means", ch, nclip))
+    safe_thr = np.where(np.isfinite(thr), thr, 1.0)
+    hits = threshold_hits(det.data, safe_thr, fs, hdt_s=cfg.hdt_s, pdt_s=cfg.pdt_s,
+                          hlt_s=cfg.hlt_s, search=search, split=cfg.split, dead=dead)
+    hits = hit_features(hits, det.data, mea.data, fs, stack.start_ns, sig_m, hdt_s=cfg.hdt_s,
+                        pdt_s=cfg.pdt_s, pick_window_s=cfg.pick_window_s, search=search,
+                        pick_on=cfg.pick_on, switch_ratio=cfg.pick_switch_ratio)
+    hits.insert(1, "channel", stack.ids[hits["row"].to_numpy()] if len(hits) else
+                pd.Series([], dtype=str))
+    hits.insert(2, "record", stack.hit_index[hits["row"].to_numpy()] if len(hits) else
+                pd.Series([], dtype=np.int64))
+    hits["threshold_V"] = thr[hits["row"].to_numpy()] if len(hits) else np.zeros(0)
+    hits["clipped"] = clip[hits["row"].to_numpy()] if len(hits) else np.zeros(0, bool)
+    # Sample indices say so in their names in the published table.
+    hits = hits.rename(columns={c: f"{c}_sample" for c in ("start", "end", "peak")} |
+                       {"window_start": "window_start_sample",
+                        "window_end": "window_end_sample"})
+    hits = hits.sort_values("arrival_ns", kind="stable").reset_index(drop=True)
+
+    # The spectrum check needs no more than a few dozen records spread over the run.
+    live = np.flatnonzero(~dead)[::max(1, int(np.sum(~dead)) // 48)]
+    frac = band_energy_fraction(flat.data[live], fs, cfg.band_hz) if live.size else []
+    if len(frac) and np.nanpercentile(frac, 90) < 0.5:
+        qc.append(QCFlag("band_mismatch", "warning",
+                         f"only {np.nanmedian(frac):.0%} (median) of the records' energy above "
+                         f"{cfg.band_hz[0]:g} Hz lies in the analysis band "
+                         f"{cfg.band_hz[0]:g}-{cfg.band_hz[1]:g} Hz: check the spectra before "
+                         "trusting the band", value=float(np.nanmedian(frac))))
+
+    # A hit that is already above threshold where the search starts is the coda of a burst
+    # whose onset lies in the unsearched edge: it has no arrival time, so it joins no event.
+    hdt_n = int(round(cfg.hdt_s * fs))
+    st_s = hits["start_sample"].to_numpy() if len(hits) else np.zeros(0, int)
+    hits["onset_unknown"] = st_s < search[0] + hdt_n
+    # A hit this close to the searched part's ends may have partners outside it: its
+    # event can lack channels or name the wrong first arrival (continuous: no edges).
+    w_n = int(round(cfg.coincidence_window_s * fs))
+    on = hits["onset_sample"].to_numpy() if len(hits) else np.zeros(0, int)
+    hits["near_edge"] = ((on - search[0] < w_n) | (search[1] - on < w_n)) if len(hits) else \
+        np.zeros(0, bool)
+    known = hits[~hits["onset_unknown"]].copy()
+    events = associate(known, cfg.coincidence_window_s, cfg.min_channels)
+    hits["event"] = known["event"].reindex(hits.index).fillna(-1).astype(np.int64)
+    hits["retrigger"] = known["retrigger"].reindex(hits.index).fillna(False).astype(bool)
+    if len(events):
+        edge_ev = hits.loc[hits["near_edge"] & (hits["event"] >= 0), "event"].unique()
+        events["incomplete"] = events["event"].isin(edge_ev)
+    else:
+        events["incomplete"] = pd.Series([], dtype=bool)
+    window = drilling_window_s or meta.get("drilling_window_s")
+    if window is None:
+        window = (float(stack.start_ns.min()) * 1e-9,
+                  float(stack.start_ns.max() + stack.n_samples * stack.sample_ns) * 1e-9)
+    window = (float(window[0]), float(window[1]))
+    per_channel = pd.Series(stack.ids).value_counts()
+    cap = int(meta.get("max_records_per_channel") or cfg.max_records_per_channel)
+    capped_ch = sorted(ch for ch, c in per_channel.items() if c >= cap)
+    if capped_ch and not meta.get("continuous"):
+        qc.append(QCFlag("capped", "warning",
+                         f"channels {', '.join(capped_ch)} reached the DAQ cap of {cap} records: "
+                         "later triggers were lost, so the event rate is a lower bound "
+                         "(censored)", value=cap))
+    capped = bool(capped_ch) and not meta.get("continuous")
+    rate = event_rate(events, window, capped=capped,
+                      last_record_end_s=float(stack.start_ns.max() + stack.n_samples *
+                                              stack.sample_ns) * 1e-9)
+    sliding = sliding_event_rate(events, window, cfg.sliding_window_s, cfg.sliding_step_s)
+    ok_ev = events[~events["clipped"]] if len(events) else events
+    e = ok_ev["energy_V2s"].to_numpy() if len(ok_ev) else np.zeros(0)
+    mags = events["amplitude_dB"].to_numpy() / 20.0 if len(events) else np.zeros(0)
+    # Complete above the detector's threshold and, for triggered records, above the DAQ
+    # trigger (at the sensor): weaker events are only seen inside other events' records.
+    mc_db = float(np.max([r["threshold_dB"] for r in noise_rows if np.isfinite(r["threshold_dB"])],
+                         initial=-np.inf))
+    trig = meta.get("trigger_v")
+    if trig and not meta.get("continuous"):
+        mc_db = max(mc_db, 20 * np.log10(float(trig) / gain_factor(gain) / REFERENCE_V))
+    mc = mc_db / 20.0
+    try:
+        bv = aki_utsu_bvalue(mags, mc, cfg.magnitude_bin) if np.isfinite(mc) else None
+    except InputError:
+        bv = None
+    summary = {
+        "run": run, "source": source,
+        "records": int(stack.n_records),
+        "records_per_channel": {str(k): int(v) for k, v in per_channel.items()},
+        "hits": int(len(hits)), "events": int(len(events)),
+        "drilling_window_s": list(window),
+        "event_rate_per_s": rate["rate_per_s"],
+        "event_rate_censored": rate["censored"],
+        "event_rate_live_per_s": rate["live_rate_per_s"],
+        "capped": capped, "capped_channels": capped_ch,
+        "mean_energy_V2s": float(np.mean(e)) if e.size else None,
+        "median_energy_V2s": float(np.median(e)) if e.size else None,
+        "energy_events": int(e.size),
+        "b_value": bv.b if bv else None, "b_value_error": bv.b_error if bv else None,
+        "b_value_n": bv.n if bv else 0, "b_value_mc_dB": (mc * 20.0 if np.isfinite(mc)
+                                                         else None),
+        "gain_db": float(gain), "time_source": stack.time_source,
+        "qc_codes": sorted({f.code for f in qc}),
+    }
+    return AERunResult(run, hits, events, summary, qc, cfg, pd.DataFrame(noise_rows), sliding)
+
+
+def summary_table(results) -> pd.DataFrame:
+    """One row per run from several `AERunResult` (the columns of ``summary``)."""
+    rows = []
+    for r in results:
+        s = {k: v for k, v in r.summary.items() if not isinstance(v, (dict, list))}
+        rows.append(s)
+    return pd.DataFrame(rows)

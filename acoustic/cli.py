@@ -1,0 +1,155 @@
+"""``bitrock acoustic``: per-run AE figures (hits, events, rate, energy, b-value).
+
+`analyse_paths` is the function behind the command, usable from Python; the
+handler only parses arguments and prints. Files are read with `labdata.io.load`
+and folders with `labdata.campaign.load_campaign` (AE records only).
+"""
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from labdata import jsonio
+from labdata.errors import InputError
+
+from .analysis import AEConfig, analyse_run
+
+__all__ = ["register", "analyse_paths", "ACOUSTIC_VERSION"]
+
+ACOUSTIC_VERSION = 1
+
+EPILOG = """\
+Per run: hits, events (coincident hits on >= --min-channels sensors), event
+rate in the drilling window [1/s] (censored when a channel reached the DAQ's
+record cap: then a lower bound), mean and median event energy [V^2 s at the
+sensor, gain removed, noise floor subtracted], b-value (Aki-Utsu, M = dB_AE/20)
+with its standard error, and the QC flags.
+
+Exit status: 0; 2 on a user error (unreadable file, no AE record, bad option).
+
+JSON output (--json; keys sorted, NaN as null):
+  acoustic_version  1
+  runs              list, one object per AE record:
+    run, source            run id and file
+    summary                records, records_per_channel, hits, events,
+                           drilling_window_s, event_rate_per_s, event_rate_censored,
+                           event_rate_live_per_s, capped, capped_channels,
+                           mean_energy_V2s, median_energy_V2s, energy_events,
+                           b_value, b_value_error, b_value_n, b_value_mc_dB,
+                           gain_db, time_source, qc_codes
+    qc                     list of {code, severity, message, channel, value}
+    config                 the analysis settings
+    hits                   (--hits only) one object per hit: channel, record,
+                           arrival_ns, arrival_s, amplitude_V, amplitude_dB,
+                           duration_s, rise_time_s, counts, energy_V2s, marse_Vs,
+                           signal_strength_Vs, ra_s_per_V, average_frequency_Hz,
+                           peak_frequency_Hz, event, retrigger, clipped, truncated ...
+  failures          list of {path, message}: files of a folder that could not be read
+"""
+
+
+def _records(path):
+    """AE records under ``path`` and the failures of a folder."""
+    p = Path(path)
+    if p.is_dir():
+        from labdata.campaign import load_campaign
+        camp = load_campaign(p)
+        recs = camp.by_kind("ae") if hasattr(camp, "by_kind") else [
+            r for r in camp.records if r.kind == "ae"]
+        fails = [(str(a), str(b)) for a, b in camp.failures]
+        if not recs:
+            raise InputError(f"{p}: no AE record in this folder")
+        return recs, fails
+    if not p.exists():
+        raise FileNotFoundError(2, "No such file or directory", str(p))
+    from labdata.io import load
+    rec = load(p)
+    if getattr(rec, "kind", None) != "ae":
+        raise InputError(f"{p}: not an AE record (detected kind {rec.kind!r})")
+    return [rec], []
+
+
+def analyse_paths(paths, config: AEConfig | None = None, hits=False) -> dict:
+    """Analyse every AE record in ``paths`` (files or folders).
+
+    Parameters
+    ----------
+    paths : list of str
+        Files or campaign folders.
+    config : AEConfig, optional
+        Analysis settings.
+    hits : bool
+        Include the per-hit tables.
+
+    Returns
+    -------
+    dict
+        As the command's JSON output (see `EPILOG`), plus ``results`` (the
+        `acoustic.analysis.AERunResult` objects).
+    """
+    runs, fails, results = [], [], []
+    for path in paths:
+        recs, f = _records(path)
+        fails += f
+        for rec in recs:
+            res = analyse_run(rec, config=config)
+            results.append(res)
+            d = res.to_dict(hits=hits)
+            d["source"] = rec.source
+            runs.append(d)
+    return {"acoustic_version": ACOUSTIC_VERSION, "runs": runs,
+            "failures": [{"path": a, "message": b} for a, b in fails], "results": results}
+
+
+def _fmt(v, spec):
+    return "-" if v is None else format(v, spec)
+
+
+def _handler(args) -> int:
+    cfg = AEConfig(band_hz=(args.band[0], args.band[1]), threshold_sigma=args.threshold_sigma,
+                   min_channels=args.min_channels,
+                   coincidence_window_s=args.coincidence_window_us * 1e-6)
+    out = analyse_paths(args.paths, cfg, hits=args.hits)
+    out.pop("results")
+    if args.json:
+        print(jsonio.dumps(out))
+        return 0
+    head = (f"{'run':<12} {'hits':>6} {'events':>6} {'rate_1/s':>9} {'mean_E_V2s':>11} "
+            f"{'median_E_V2s':>12} {'b':>5} {'b_err':>5}  flags")
+    print(head)
+    for r in out["runs"]:
+        s = r["summary"]
+        flags = ",".join(s["qc_codes"]) + (" (rate censored)" if s["event_rate_censored"] else "")
+        print(f"{r['run']:<12} {s['hits']:>6} {s['events']:>6} {s['event_rate_per_s']:>9.3f} "
+              f"{_fmt(s['mean_energy_V2s'], '11.3e')} {_fmt(s['median_energy_V2s'], '12.3e')} "
+              f"{_fmt(s['b_value'], '5.2f')} {_fmt(s['b_value_error'], '5.2f')}  {flags}")
+        if args.hits:
+            cols = ["channel", "record", "arrival_s", "amplitude_dB", "energy_V2s",
+                    "duration_s", "counts", "event"]
+            for h in r["hits"].to_dict(orient="records"):
+                print("   " + "  ".join(f"{c}={h[c]:.9g}" if isinstance(h[c], float)
+                                        else f"{c}={h[c]}" for c in cols))
+    for f in out["failures"]:
+        print(f"failed: {f['path']}: {f['message']}")
+    return 0
+
+
+def register(subparsers) -> None:
+    """Add ``bitrock acoustic`` to the ``bitrock`` command line."""
+    p = subparsers.add_parser(
+        "acoustic", help="AE hits, events, event rate, energies and b-value per run",
+        description=__doc__.splitlines()[0], epilog=EPILOG,
+        formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("paths", nargs="+", metavar="FILE_OR_FOLDER",
+                   help="AE MiniSEED file(s) (with side-car) or campaign folder(s)")
+    p.add_argument("--json", action="store_true", help="JSON output (fields below)")
+    p.add_argument("--hits", action="store_true", help="include the per-hit table")
+    p.add_argument("--band", nargs=2, type=float, default=(50e3, 300e3),
+                   metavar=("LOW_HZ", "HIGH_HZ"), help="detection band [Hz] (50e3 300e3)")
+    p.add_argument("--threshold-sigma", type=float, default=6.0,
+                   help="threshold in multiples of the channel noise RMS (6)")
+    p.add_argument("--min-channels", type=int, default=2,
+                   help="sensors an event needs (2)")
+    p.add_argument("--coincidence-window-us", type=float, default=60.0,
+                   help="coincidence window after the first arrival [us] (60)")
+    p.set_defaults(func=_handler)

@@ -1,0 +1,76 @@
+"""Onset picking: Maeda's AIC computed directly on the trace.
+
+References
+----------
+Maeda, N. (1985). A method for reading and checking phase times in
+auto-processing system of seismic wave data. Zisin 38, 365-379.
+https://doi.org/10.4294/zisin1948.38.3_365
+
+Kurz, J. H., Grosse, C. U., Reinhardt, H.-W. (2005). Strategies for reliable
+automatic onset time picking of acoustic emissions and of ultrasound signals in
+concrete. Ultrasonics 43, 538-546. https://doi.org/10.1016/j.ultras.2004.12.005
+"""
+from __future__ import annotations
+
+import numpy as np
+
+__all__ = ["aic_curve", "aic_pick"]
+
+
+def aic_curve(x):
+    """Maeda's AIC of every split point of a window.
+
+    Parameters
+    ----------
+    x : array_like
+        Window of samples, noise first, onset inside. [V]
+
+    Returns
+    -------
+    numpy.ndarray
+        ``AIC[k]`` for splitting before sample ``k`` (``k = 0..N-1``); ``inf`` where a
+        side has fewer than two samples. [-]
+
+    Notes
+    -----
+    .. math:: \\mathrm{AIC}(k) = k\\,\\ln\\operatorname{var}(x_{0..k-1})
+              + (N-k)\\,\\ln\\operatorname{var}(x_{k..N-1})
+
+    computed from cumulative sums (O(N)); the onset is the minimum.
+    """
+    x = np.asarray(x, dtype=float)
+    n = x.size
+    out = np.full(n, np.inf)
+    if n < 4:
+        return out
+    x = x - x.mean()              # keeps the cumulative sums well conditioned
+    c1 = np.concatenate([[0.0], np.cumsum(x)])
+    c2 = np.concatenate([[0.0], np.cumsum(x * x)])
+    k = np.arange(2, n - 1)
+    v1 = c2[k] / k - (c1[k] / k) ** 2
+    m = n - k
+    v2 = (c2[n] - c2[k]) / m - ((c1[n] - c1[k]) / m) ** 2
+    tiny = np.finfo(float).tiny
+    out[k] = k * np.log(np.maximum(v1, tiny)) + m * np.log(np.maximum(v2, tiny))
+    return out
+
+
+def aic_pick(x, i0, i1):
+    """Onset sample of ``x[i0:i1]`` by the AIC minimum.
+
+    Parameters
+    ----------
+    x : array_like
+        Whole record. [V]
+    i0, i1 : int
+        Window: from noise before the onset to about the first peak. [samples]
+
+    Returns
+    -------
+    int
+        Onset index in ``x`` (``i0`` if the window is too short to pick in).
+    """
+    i0, i1 = max(0, int(i0)), min(len(x), int(i1))
+    if i1 - i0 < 8:
+        return i0
+    return i0 + int(np.argmin(aic_curve(np.asarray(x[i0:i1]))))

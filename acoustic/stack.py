@@ -1,0 +1,188 @@
+"""AE records as one 2-D array: the data model the fast kernels work on.
+
+A run of triggered AE holds hundreds of records of equal length (16,384
+samples at 10 MHz). `TraceStack` keeps them as one ``(n_records, n_samples)``
+float64 array beside per-record channel ids and exact start times, so that
+filters, detectors and features run over all records at once instead of one
+obspy `Trace` at a time. `stack_stream` builds it from an obspy `Stream` (or
+an `labdata.records.AEHits`) and is where bad input is refused:
+
+- empty traces, mixed or disagreeing sampling rates, mixed record lengths
+  -> `labdata.errors.InputError` naming the trace;
+- a channel that is all zeros (or constant) -> QC flag ``dead_channel``
+  (severity error); its records are kept but never yield hits.
+
+Exact times. MiniSEED keeps microseconds only, and float seconds near
+today's epoch resolve about 0.24 us, so record start times are integer
+nanoseconds from the run start. The source, in order of preference:
+``trace.stats.ae.record_start_ns`` (set by the virtual lab and by
+`labdata.io.read_ae` from the side-car), the side-car list
+``meta["record_start_ns"]`` (stream order), then ``stats.starttime``
+(flagged: microsecond precision only).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from labdata.errors import InputError
+from labdata.records import QCFlag
+
+__all__ = ["TraceStack", "stack_stream", "NOMINAL_SAMPLING_RATE_HZ"]
+
+NOMINAL_SAMPLING_RATE_HZ = 10e6
+# A rate read back through a float32 delta (SAC) differs by ~1e-8; more than this is a
+# different rate, not rounding.
+RATE_RTOL = 1e-6
+
+
+@dataclass
+class TraceStack:
+    """Equal-length AE records of one run as a 2-D array.
+
+    Attributes
+    ----------
+    data : numpy.ndarray
+        ``(n_records, n_samples)`` samples. [V]
+    ids : numpy.ndarray of str
+        SEED id of each record's channel (``AE.S1..HHZ``).
+    start_ns : numpy.ndarray of int64
+        First-sample time of each record from the run start. [ns]
+    sampling_rate_hz : float
+        Sampling rate. [Hz]
+    run_start_ns : int
+        Absolute run start (ns since 1970) the ``start_ns`` refer to. [ns]
+    hit_index : numpy.ndarray of int
+        DAQ record number of each trace (the same for the four channels of one trigger).
+    qc : list of QCFlag
+        Findings on the input.
+    time_source : str
+        Where the start times came from (``stats.ae``, ``side-car``, ``starttime``).
+    """
+
+    data: np.ndarray
+    ids: np.ndarray
+    start_ns: np.ndarray
+    sampling_rate_hz: float
+    run_start_ns: int = 0
+    hit_index: np.ndarray | None = None
+    qc: list = field(default_factory=list)
+    time_source: str = "stats.ae"
+
+    @property
+    def n_records(self) -> int:
+        return int(self.data.shape[0])
+
+    @property
+    def n_samples(self) -> int:
+        return int(self.data.shape[1])
+
+    @property
+    def sample_ns(self) -> float:
+        """Sample interval. [ns]"""
+        return 1e9 / self.sampling_rate_hz
+
+    @property
+    def channels(self) -> list[str]:
+        return sorted(set(self.ids.tolist()))
+
+    def with_data(self, data) -> "TraceStack":
+        """A copy holding ``data`` (same shape) instead of this stack's samples."""
+        if data.shape != self.data.shape:
+            raise ValueError("with_data: shape differs")
+        return TraceStack(data, self.ids, self.start_ns, self.sampling_rate_hz,
+                          self.run_start_ns, self.hit_index, list(self.qc), self.time_source)
+
+
+def _record_times(traces, meta):
+    """Absolute first-sample times [ns] and where they came from."""
+    ae = [getattr(tr.stats, "ae", None) for tr in traces]
+    if all(a is not None and "record_start_ns" in a for a in ae):
+        return np.array([int(a["record_start_ns"]) for a in ae], dtype=np.int64), "stats.ae"
+    side = (meta or {}).get("record_start_ns")
+    if side is not None and not np.isscalar(side):
+        side = list(side)
+        if len(side) != len(traces):
+            raise InputError(
+                f"record_start_ns: the side-car lists {len(side)} record start times but the "
+                f"stream holds {len(traces)} traces")
+        return np.array([int(v) for v in side], dtype=np.int64), "side-car"
+    return np.array([tr.stats.starttime.ns for tr in traces], dtype=np.int64), "starttime"
+
+
+def stack_stream(stream, meta=None, *, sampling_rate_hz=None, source="<stream>") -> TraceStack:
+    """Build a `TraceStack` from an obspy Stream (or an `AEHits` record).
+
+    Parameters
+    ----------
+    stream : obspy.Stream or labdata.records.AEHits
+        Triggered records (one trace per channel per hit) or continuous traces of equal
+        length, in volts.
+    meta : dict, optional
+        Side-car metadata (``record_start_ns``, ``run_start_ns``, ``sampling_rate_hz``);
+        taken from the record when ``stream`` is an `AEHits`.
+    sampling_rate_hz : float, optional
+        Expected sampling rate; default ``meta["sampling_rate_hz"]`` if given, else the
+        traces' own (which must agree). [Hz]
+    source : str
+        Name used in error messages (file path).
+
+    Returns
+    -------
+    TraceStack
+
+    Raises
+    ------
+    InputError
+        No traces, an empty trace, mixed lengths or sampling rates, a rate that disagrees
+        with the metadata, or side-car times that do not match the stream.
+    """
+    if hasattr(stream, "data") and hasattr(stream, "meta") and not hasattr(stream, "traces"):
+        meta = stream.meta if meta is None else meta
+        source = getattr(stream, "source", source)
+        stream = stream.data
+    meta = dict(meta or {})
+    traces = list(stream)
+    if not traces:
+        raise InputError(f"{source}: the AE stream holds no traces")
+    for i, tr in enumerate(traces):
+        if tr.stats.npts == 0:
+            raise InputError(f"{source}: trace {i} ({tr.id}) is empty (0 samples)")
+    rates = np.array([float(tr.stats.sampling_rate) for tr in traces])
+    expected = sampling_rate_hz or meta.get("sampling_rate_hz")
+    ref = float(expected) if expected else rates[0]
+    bad = np.flatnonzero(np.abs(rates - ref) > RATE_RTOL * ref)
+    if bad.size:
+        i = int(bad[0])
+        what = "the metadata's" if expected else "trace 0's"
+        raise InputError(
+            f"{source}: trace {i} ({traces[i].id}) has sampling rate {rates[i]:.9g} Hz, "
+            f"{what} is {ref:.9g} Hz; refusing to mix or guess rates")
+    npts = {tr.stats.npts for tr in traces}
+    if len(npts) > 1:
+        raise InputError(f"{source}: traces of different lengths {sorted(npts)} samples; a "
+                         "run's triggered records must all have the same length")
+    data = np.vstack([tr.data for tr in traces]).astype(np.float64, copy=False)
+    finite = np.isfinite(data).all(axis=1)
+    if not finite.all():
+        i = int(np.flatnonzero(~finite)[0])
+        raise InputError(f"{source}: trace {i} ({traces[i].id}) holds NaN or infinite samples")
+    abs_ns, time_source = _record_times(traces, meta)
+    run_start = int(meta.get("run_start_ns") or abs_ns.min())
+    hit_index = np.array([int(getattr(tr.stats, "ae", {}).get("hit_index", i))
+                          if hasattr(tr.stats, "ae") else i for i, tr in enumerate(traces)])
+    st = TraceStack(data, np.array([tr.id for tr in traces]), abs_ns - run_start, ref,
+                    run_start, hit_index, [], time_source)
+    if time_source == "starttime":
+        st.qc.append(QCFlag("time_precision", "info",
+                            "record start times taken from stats.starttime (MiniSEED keeps "
+                            "microseconds only); arrival times are good to 1 us at best"))
+    for ch in st.channels:
+        rows = data[st.ids == ch]
+        if np.all(rows == rows[:, :1]):
+            st.qc.append(QCFlag("dead_channel", "error",
+                                f"channel {ch} is constant ({rows[0, 0]:g} V) in all "
+                                f"{len(rows)} records: sensor or cable dead; no hits taken "
+                                "from it", channel=ch, value=float(rows[0, 0])))
+    return st
