@@ -10,7 +10,7 @@ from acoustic.conditioning import (band_energy_fraction, bandpass_sos, condition
                                    noise_floor)
 from acoustic.kernels import sos_zerophase_rows
 from acoustic.stack import stack_stream
-from acoustic_reference import zerophase_py
+from .acoustic_reference import zerophase_py
 from labdata.errors import InputError
 
 FS = 10e6

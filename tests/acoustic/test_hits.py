@@ -4,7 +4,7 @@ import pytest
 
 from acoustic.hits import seconds_to_samples, sta_lta, sta_lta_triggers, threshold_hits
 from acoustic.picking import aic_curve, aic_pick
-from acoustic_reference import aic_py, threshold_hits_py
+from .acoustic_reference import aic_py, threshold_hits_py
 from labdata.errors import InputError
 
 FS = 10e6
