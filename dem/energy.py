@@ -1,0 +1,78 @@
+"""The energy balance of a simulation.
+
+Balance (every term in J, from the start of the `Simulation`):
+
+``E0 + W_boundary + E_injected = E_kin + E_strain + D_local + D_viscous + D_friction + E_bonds_broken + residual``
+
+``E0`` is the kinetic plus strain energy at the start; ``E_injected`` the energy
+the caller added by editing the state (`Simulation.invalidate_neighbors`); ``W_boundary`` the work of
+the walls (``sum F_wall->particles . v_wall dt``) and of prescribed (fixed)
+degrees of freedom; ``E_strain = sum F^2/(2k)`` over contacts (normal and shear),
+intact bonds (normal, shear, bending) and wall contacts; ``E_bonds_broken`` the
+strain energy a bond held when it failed (also recorded per event). The residual
+is the time-integration error, O(dt^2).
+"""
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+
+__all__ = ["EnergyBalance"]
+
+
+@dataclass(frozen=True)
+class EnergyBalance:
+    """Running energy totals of a `dem.engine.Simulation` (all in J).
+
+    ``viscous_J`` is the dissipation of every dashpot (contacts, bonds, walls);
+    ``friction_*`` of the Coulomb slip (including the small shear-spring energy
+    lost when a contact opens).
+    """
+
+    initial_J: float
+    injected_J: float
+    wall_work_J: float
+    prescribed_work_J: float
+    kinetic_translational_J: float
+    kinetic_rotational_J: float
+    strain_contacts_J: float
+    strain_bonds_J: float
+    strain_walls_J: float
+    local_damping_J: float
+    viscous_J: float
+    friction_contacts_J: float
+    friction_walls_J: float
+    bonds_broken_J: float
+
+    @property
+    def boundary_work_J(self) -> float:
+        """Work of walls and prescribed DOFs on the particles. [J]"""
+        return self.wall_work_J + self.prescribed_work_J
+
+    @property
+    def kinetic_J(self) -> float:
+        """Translational plus rotational kinetic energy. [J]"""
+        return self.kinetic_translational_J + self.kinetic_rotational_J
+
+    @property
+    def strain_J(self) -> float:
+        """Elastic energy in contacts, bonds and wall contacts. [J]"""
+        return self.strain_contacts_J + self.strain_bonds_J + self.strain_walls_J
+
+    @property
+    def dissipated_J(self) -> float:
+        """Local damping + viscous + friction dissipation. [J]"""
+        return (self.local_damping_J + self.viscous_J + self.friction_contacts_J
+                + self.friction_walls_J)
+
+    @property
+    def residual_J(self) -> float:
+        """Input minus accounted energy (integration error). [J]"""
+        return (self.initial_J + self.injected_J + self.boundary_work_J - self.kinetic_J - self.strain_J
+                - self.dissipated_J - self.bonds_broken_J)
+
+    def as_dict(self) -> dict:
+        """All totals and derived sums, keys with units."""
+        d = asdict(self)
+        for k in ("boundary_work_J", "kinetic_J", "strain_J", "dissipated_J", "residual_J"):
+            d[k] = getattr(self, k)
+        return d

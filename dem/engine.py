@@ -1,0 +1,446 @@
+"""A 2D bonded-particle simulation: ``Simulation(state, ...)`` with ``step``/``run``.
+
+API summary (stable; SI units everywhere)
+-----------------------------------------
+Build an assembly::
+
+    import dem
+    from dem import State, BondParams, ContactParams, DampingParams, Walls, Simulation
+    st = State.from_arrays(x_m, y_m, r_m, thickness_m=1.0, density_kg_m3=2650.0)
+    st = State.hex_lattice(nx, ny, radius_m, gap_ratio=0.0)   # regular test blocks
+    st.fixed[k] = dem.FIX_ALL          # bits FIX_X | FIX_Y | FIX_ROT: prescribed DOFs keep
+    st.vx_m_s[k] = 0.1                 # their velocity; fields are views of st.P: x_m, y_m,
+                                       # vx_m_s, vy_m_s, omega_rad_s, theta_rad, r_m, mass_kg,
+                                       # inertia_kg_m2, fx_N, fy_N, moment_N_m (last step)
+    st.set_radii(new_r)                # radius expansion (masses follow); then
+                                       # sim.invalidate_neighbors()
+    dem.add_bonds(st, pairs, BondParams(...), rng=None)     # -> new bond indices
+    dem.bond_touching(st, BondParams(...), gap_ratio=1e-3, rng=None)
+    st.subset(mask), st.permuted(order), st.cell_order(), st.copy(), st.n
+    st.bonds: i, j, normal_force_N (tension +), shear_force_N, moment_N_m, intact, n_intact,
+              mode (0/1 tension/2 shear), break_step, break_time_s, break_x_m, break_y_m,
+              break_energy_J, kn_N_m, ks_N_m, kb_N_m_rad, radius_m, area_m2, inertia_m4,
+              tensile_strength_Pa, cohesion_Pa, tan_phi   (strength rows may be edited)
+    walls = Walls(); k = walls.add(x0, y0, x1, y1, velocity_m_s=(vx, vy), friction=0.0,
+                                   kn_N_m=None, ks_N_m=None, normal_damping_ratio=0.0,
+                                   name="top")
+    dem.critical_timestep(st, ContactParams(), walls, min_contacts=1.0)
+
+Run it::
+
+    sim = Simulation(st, contact=ContactParams(), walls=walls, damping=DampingParams(0.7),
+                     dt_s=None, safety=0.8, skin_m=None, threads=None)
+    sim.step(); sim.run(n_steps, callback=f, every=100)   # f(sim) -> True stops early
+    sim.walls.set_velocity("top", 0.0, -0.05)              # servo: change it in callbacks
+    sim.walls.force_N[k]      # (fx, fy) force the particles exert ON wall k, last step
+    sim.walls.work_J[k]       # cumulative work done BY wall k on the particles
+    sim.walls.segments_m      # current end points (x0, y0, x1, y1) per wall
+    sim.time_s, sim.step_count, sim.dt_s, sim.critical_timestep(), sim.n_bonds_broken
+    sim.energy() -> EnergyBalance: initial_J, injected_J, boundary_work_J (= wall_work_J +
+                    prescribed_work_J), kinetic_J, strain_J (contacts, bonds, walls),
+                    local_damping_J, viscous_J, friction_contacts_J, friction_walls_J,
+                    bonds_broken_J, dissipated_J, residual_J, as_dict()
+    sim.bond_breaks() -> DataFrame(bond, i, j, step, time_s, x_m, y_m, mode, energy_J)
+    sim.contacts()    -> DataFrame(i, j, overlap_m, normal_force_N, shear_force_N, nx, ny)
+    sim.invalidate_neighbors()   # after moving particles, changing radii or adding bonds
+    sim.book_injected_energy(J)  # energy added by hand (external loads), keeps the balance
+    sim.set_threads(n)           # Numba threads (None: 1 below 2000 particles, else Numba's)
+
+Errors are `dem.DemError` (a ValueError) naming the argument; a diverging run
+raises it with the step, the time step and the critical step.
+
+Model: see `dem.params` (linear contact, parallel bonds, failure rules),
+`dem.integrate` (velocity Verlet, critical step), `dem.energy` (balance),
+`dem.walls`. The neighbour list is a cell list with a Verlet skin
+(`dem.neighbors`), rebuilt when a particle has moved more than half the skin,
+shear history carried across rebuilds.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .energy import EnergyBalance
+from .errors import DemError
+from .integrate import timestep_from_stiffness
+from .jit import get_threads, set_threads
+from .kernels.build import build_pairs, build_wall_candidates, carry_history
+from .kernels.layout import (A_BREAK, A_FIXWORK, A_FRIC, A_FRICW, A_LOCAL, A_NBREAK, A_VISC,
+                             A_VISCW, NACC, NS, S_ALPHA, S_DT, S_KN, S_KS, S_MU,
+                             S_SKIN, S_STEPFRAC, S_TIME, S_ZN, S_ZS, ST_REBUILD, ST_UNSTABLE,
+                             WDX, WDY, WWORK, WZN, WZS, X, XREF, Y, YREF, B_GN, B_GS, B_GR)
+from .kernels.step import active_contacts, advance, stiffness_sums, strain_energy
+from .params import ContactParams, DampingParams
+from .state import MODE_SHEAR, MODE_TENSION, State
+from .walls import Walls
+
+__all__ = ["Simulation"]
+
+
+class Simulation:
+    """Velocity-Verlet DEM of a `State` with contacts, parallel bonds and walls.
+
+    Parameters
+    ----------
+    state : State
+        The assembly; integrated in place.
+    contact : ContactParams
+        Particle-particle contact law (walls default to its stiffness).
+    walls : Walls, optional
+        Segment walls.
+    damping : DampingParams
+        Local damping.
+    dt_s : float, optional
+        Time step; default ``safety * critical_timestep()``. [s]
+    safety : float
+        Fraction of the critical step used when `dt_s` is None. [-]
+    skin_m : float, optional
+        Verlet skin; default 0.25 of the smallest radius. [m]
+    n_chunks : int
+        Fixed number of work chunks of the parallel kernels; results do not
+        depend on the thread count for a given value. [-]
+    min_contacts : float
+        Contacts assumed per particle in the critical step (see
+        `dem.integrate.critical_timestep`). [-]
+    max_step_fraction : float
+        A particle moving more than this fraction of its radius in one step is
+        reported as a numerical instability (`DemError`). [-]
+    threads : int, optional
+        Numba threads for this simulation; default 1 below `PARALLEL_MIN_N`
+        particles (thread start-up costs more than it saves there, and far more
+        on an oversubscribed machine), else Numba's current setting. [-]
+    max_residual_fraction : float
+        The energy balance is checked every `CHECK_EVERY` steps; a residual larger
+        than this fraction of the energy scale (initial + boundary work +
+        dissipated, absolute values) means the integration diverged (`DemError`). [-]
+    """
+
+    #: below this many particles a simulation runs on one thread unless told otherwise
+    PARALLEL_MIN_N = 2000
+    #: steps between energy-balance checks for divergence
+    CHECK_EVERY = 2000
+
+    def __init__(self, state: State, contact: ContactParams = ContactParams(),
+                 walls: Walls | None = None, damping: DampingParams = DampingParams(),
+                 dt_s=None, safety=0.8, skin_m=None, n_chunks=2, min_contacts=1.0,
+                 max_step_fraction=0.1, threads=None, max_residual_fraction=0.2):
+        if not isinstance(state, State):
+            raise DemError(f"Simulation: state must be a dem.State, got {type(state).__name__}")
+        if state.n == 0:
+            raise DemError("Simulation: the state has no particles")
+        if not isinstance(contact, ContactParams):
+            raise DemError("Simulation: contact must be a dem.ContactParams")
+        if not isinstance(damping, DampingParams):
+            raise DemError("Simulation: damping must be a dem.DampingParams")
+        if not (0 < float(safety) <= 10):
+            raise DemError(f"Simulation: safety={safety!r} must be in (0, 10]")
+        if int(n_chunks) < 1:
+            raise DemError(f"Simulation: n_chunks={n_chunks!r} must be >= 1")
+        self.state = state
+        self.threads = None if threads is None else int(threads)
+        if self.threads is not None and self.threads < 1:
+            raise DemError(f"Simulation: threads={threads!r} must be >= 1")
+        self.max_residual_fraction = float(max_residual_fraction)
+        self._injected_J = 0.0
+        self._since_check = 0
+        self.contact = contact
+        self.damping = damping
+        self.walls = walls if walls is not None else Walls()
+        t = state.thickness_m
+        self._kn, self._ks = contact.kn_N_m(t), contact.ks_N_m(t)
+        self.walls._fill_defaults(self._kn, self._ks)
+        skin = 0.25 * float(state.r_m.min()) if skin_m is None else float(skin_m)
+        if not (skin > 0 and math.isfinite(skin)):
+            raise DemError(f"Simulation: skin_m={skin_m!r} must be > 0")
+        self.skin_m = skin
+        self.min_contacts = float(min_contacts)
+        S = np.zeros(NS)
+        S[S_KN], S[S_KS], S[S_MU] = self._kn, self._ks, contact.friction
+        S[S_ZN], S[S_ZS] = contact.normal_damping_ratio, contact.shear_damping_ratio
+        S[S_ALPHA] = damping.local
+        S[S_SKIN] = skin
+        S[S_STEPFRAC] = float(max_step_fraction)
+        self._S = S
+        self._nchunk = int(n_chunks)
+        self.step_count = 0
+        self._acc = np.zeros(NACC)
+        n = state.n
+        self._fbuf = np.zeros((self._nchunk, 3, n))
+        self._ensure_buffers()
+        self._ebuf = np.zeros((self._nchunk, NACC))
+        self._dbuf = np.zeros((self._nchunk, 2))
+        self._rowstart = np.zeros(n + 1, dtype=np.int64)
+        self._pi = np.zeros(0, dtype=np.int64)
+        self._pj = np.zeros(0, dtype=np.int64)
+        self._pfs = np.zeros(0)
+        self._wrow = np.zeros(len(self.walls) + 1, dtype=np.int64)
+        self._cp = np.zeros(0, dtype=np.int64)
+        self._cw = np.zeros(0, dtype=np.int64)
+        self._cfs = np.zeros(0)
+        self.n_rebuilds = 0
+        self._rebuild()
+        crit = self.critical_timestep()
+        self.dt_s = float(safety) * crit if dt_s is None else float(dt_s)
+        if not (self.dt_s > 0 and math.isfinite(self.dt_s)):
+            raise DemError(f"Simulation: dt_s={dt_s!r} must be > 0")
+        S[S_DT] = self.dt_s
+        self._forces_only()
+        e = self.energy()
+        self._initial_J = e.kinetic_J + e.strain_J
+        self._end_J = self._initial_J
+
+    # ------------------------------------------------------------------ lists
+    def _rebuild(self):
+        st = self.state
+        P = st.P
+        n = st.n
+        if self._fbuf.shape[2] != n:
+            raise DemError("Simulation: the number of particles changed; build a new Simulation")
+        x, y, r = P[X], P[Y], st.r_m
+        rowstart, pi, pj = build_pairs(x, y, r, self.skin_m)
+        self._pfs = carry_history(self._rowstart, self._pj, self._pfs, rowstart, pj)
+        self._rowstart, self._pi, self._pj = rowstart, pi, pj
+        WF = self.walls.F
+        nw = WF.shape[1]
+        if nw:
+            wrow, cw, cp = build_wall_candidates(x, y, r, WF, self.skin_m)
+            if self._wrow.size == nw + 1:
+                self._cfs = carry_history(self._wrow, self._cp, self._cfs, wrow, cp)
+            else:
+                self._cfs = np.zeros(cp.size)
+            self._wrow, self._cw, self._cp = wrow, cw, cp
+            WF[WDX] = 0.0
+            WF[WDY] = 0.0
+        self._wbuf = np.zeros((self._nchunk, nw, 4))
+        P[XREF] = P[X]
+        P[YREF] = P[Y]
+        self.n_rebuilds += 1
+
+    def invalidate_neighbors(self):
+        """Rebuild the lists and recompute forces after the caller moved particles,
+        changed radii or added bonds (no time passes).
+
+        The energy this injects (strain of new overlaps, kinetic energy of changed
+        velocities) is booked as ``EnergyBalance.injected_J`` so the balance still
+        closes."""
+        self._rebuild()
+        self._forces_only()
+        after = self.energy()
+        self._injected_J += (after.kinetic_J + after.strain_J) - self._end_J
+        self._end_J = after.kinetic_J + after.strain_J
+
+    def _ensure_buffers(self):
+        # dashpot forces get their own rows only when some dashpot exists
+        st = self.state
+        vis = (self._S[S_ZN] > 0 or self._S[S_ZS] > 0
+               or bool(np.any(self.walls.F[[WZN, WZS]] > 0))
+               or bool(len(st.bonds) and np.any(st.bonds.F[[B_GN, B_GS, B_GR]] > 0)))
+        rows = 6 if vis else 3
+        if self._fbuf.shape[1] != rows:
+            self._fbuf = np.zeros((self._nchunk, rows, st.n))
+
+    def _threads_now(self):
+        if self.threads is not None:
+            return self.threads
+        return 1 if self.state.n < self.PARALLEL_MIN_N else get_threads()
+
+    def _call(self, nsteps, mode):
+        self._ensure_buffers()
+        want = self._threads_now()
+        old = get_threads()
+        if want != old:
+            set_threads(want)
+        try:
+            return self._advance_kernel(nsteps, mode)
+        finally:
+            if want != old:
+                set_threads(old)
+
+    def _advance_kernel(self, nsteps, mode):
+        st = self.state
+        b = st.bonds
+        return advance(int(nsteps), int(mode), int(self.step_count), st.P, st.fixed, b.F, b.I,
+                       self._pi, self._pj, self._pfs, self.walls.F, self._cp, self._cw,
+                       self._cfs, self._S, self._fbuf, self._wbuf, self._ebuf, self._dbuf)
+
+    def _collect(self):
+        self._acc += self._ebuf.sum(axis=0)
+        self._ebuf[:] = 0.0
+
+    def _forces_only(self):
+        self._call(0, 2)
+        self._collect()
+
+    # ------------------------------------------------------------------ running
+    def set_threads(self, n: int | None) -> None:
+        """Numba threads for this simulation's kernels (None: automatic). [-]"""
+        if n is not None and int(n) < 1:
+            raise DemError(f"Simulation.set_threads: n={n!r} must be >= 1")
+        self.threads = None if n is None else int(n)
+
+    @property
+    def time_s(self) -> float:
+        """Simulated time since the start. [s]"""
+        return float(self._S[S_TIME])
+
+    def step(self) -> None:
+        """Advance one time step."""
+        self._advance(1)
+
+    def book_injected_energy(self, energy_J: float) -> None:
+        """Book energy the caller added outside the contact laws (an applied
+        pressure, a velocity kick) as ``EnergyBalance.injected_J``. [J]"""
+        e = float(energy_J)
+        if not np.isfinite(e):
+            raise DemError(f"Simulation.book_injected_energy: energy_J={energy_J!r} must be finite")
+        self._injected_J += e
+
+    def _check_balance(self):
+        e = self.energy()
+        scale = (abs(e.initial_J) + abs(e.boundary_work_J) + abs(e.injected_J)
+                 + abs(e.dissipated_J) + abs(e.bonds_broken_J))
+        r = e.residual_J
+        if not (abs(r) <= self.max_residual_fraction * scale):
+            raise DemError(
+                f"numerically unstable by step {self.step_count} (t={self.time_s:.6g} s): the "
+                f"energy balance is off by {r:.4g} J of {scale:.4g} J (dt_s={self.dt_s:.4g}, "
+                f"critical ~{self.critical_timestep():.4g} s); reduce dt_s or safety")
+
+    def _advance(self, n):
+        mode = 0
+        left = int(n)
+        while left > 0:
+            chunk = min(left, self.CHECK_EVERY)
+            done, status, info = self._call(chunk, mode)
+            self.step_count += done
+            left -= done
+            self._since_check += done
+            if self._since_check >= self.CHECK_EVERY:
+                self._collect()
+                self._check_balance()
+                self._since_check = 0
+            mode = 0
+            if status == ST_REBUILD:
+                self._rebuild()
+                mode = 1
+            elif status == ST_UNSTABLE:
+                self._collect()
+                st = self.state
+                i = int(info)
+                v = math.hypot(st.vx_m_s[i], st.vy_m_s[i])
+                raise DemError(
+                    f"numerically unstable at step {self.step_count + 1} (t={self.time_s:.6g} s):"
+                    f" particle {i} moved {v * self.dt_s / st.r_m[i]:.3g} of its radius in one "
+                    f"step (dt_s={self.dt_s:.4g}, critical ~{self.critical_timestep():.4g} s);"
+                    f" reduce dt_s or safety")
+        self._collect()
+        # energy at the end of the step, the reference for invalidate_neighbors()
+        e = self.energy()
+        self._end_J = e.kinetic_J + e.strain_J
+
+    def run(self, n_steps, callback=None, every=1):
+        """Advance `n_steps` steps, calling ``callback(sim)`` every `every` steps.
+
+        Parameters
+        ----------
+        n_steps : int
+            Number of steps, >= 0. [-]
+        callback : callable, optional
+            Called with the simulation after every `every` steps (and at the end
+            of an incomplete block); returning True stops the run early.
+        every : int
+            Steps between callbacks. [-]
+
+        Returns
+        -------
+        int
+            Steps actually run. [-]
+        """
+        n_steps = int(n_steps)
+        if n_steps < 0:
+            raise DemError(f"Simulation.run: n_steps={n_steps} must be >= 0")
+        every = int(every)
+        if every < 1:
+            raise DemError(f"Simulation.run: every={every} must be >= 1")
+        if callback is None:
+            self._advance(n_steps)
+            return n_steps
+        done = 0
+        while done < n_steps:
+            k = min(every, n_steps - done)
+            self._advance(k)
+            done += k
+            if callback(self):
+                break
+        return done
+
+    # ------------------------------------------------------------------ read-outs
+    def critical_timestep(self) -> float:
+        """PFC2D critical time step in the current configuration
+        (`dem.integrate.critical_timestep`). [s]"""
+        st = self.state
+        kt, kr = stiffness_sums(st.P, self._pi, self._pj, st.bonds.F, st.bonds.I,
+                                self.walls.F, self._cp, self._cw, self._kn, self._ks,
+                                self.min_contacts)
+        return timestep_from_stiffness(st, kt, kr)
+
+    def energy(self) -> EnergyBalance:
+        """Energy totals since the start (see `dem.energy`)."""
+        st = self.state
+        kt, kr = st.kinetic_energy_J()
+        ec, eb, ew = strain_energy(st.P, self._pi, self._pj, self._pfs, st.bonds.F,
+                                   st.bonds.I, self.walls.F, self._cp, self._cw, self._cfs,
+                                   self._kn, self._ks)
+        a = self._acc
+        return EnergyBalance(
+            initial_J=getattr(self, "_initial_J", kt + kr + ec + eb + ew),
+            injected_J=self._injected_J,
+            wall_work_J=float(self.walls.F[WWORK].sum()), prescribed_work_J=float(a[A_FIXWORK]),
+            kinetic_translational_J=kt, kinetic_rotational_J=kr, strain_contacts_J=ec,
+            strain_bonds_J=eb, strain_walls_J=ew, local_damping_J=float(a[A_LOCAL]),
+            viscous_J=float(a[A_VISC] + a[A_VISCW]), friction_contacts_J=float(a[A_FRIC]),
+            friction_walls_J=float(a[A_FRICW]), bonds_broken_J=float(a[A_BREAK]))
+
+    @property
+    def n_bonds_broken(self) -> int:
+        """Bonds broken since the start of this simulation. [-]"""
+        return int(round(self._acc[A_NBREAK]))
+
+    def bond_breaks(self):
+        """Every bond failure so far, in order of time.
+
+        Returns
+        -------
+        pandas.DataFrame
+            Columns ``bond, i, j, step, time_s, x_m, y_m, mode`` ("tension" or
+            "shear") and ``energy_J`` (strain energy released).
+        """
+        import pandas as pd
+        b = self.state.bonds
+        k = np.flatnonzero(b.break_step >= 0)
+        k = k[np.lexsort((k, b.break_step[k]))]
+        mode = np.where(b.mode[k] == MODE_TENSION, "tension",
+                        np.where(b.mode[k] == MODE_SHEAR, "shear", "?"))
+        return pd.DataFrame({"bond": k, "i": b.i[k], "j": b.j[k], "step": b.break_step[k],
+                             "time_s": b.break_time_s[k], "x_m": b.break_x_m[k],
+                             "y_m": b.break_y_m[k], "mode": mode,
+                             "energy_J": b.break_energy_J[k]})
+
+    def contacts(self):
+        """Touching particle pairs now.
+
+        Returns
+        -------
+        pandas.DataFrame
+            ``i, j, overlap_m, normal_force_N`` (compression positive, elastic part),
+            ``shear_force_N`` (on j along t = (-ny, nx)), ``nx, ny`` (unit normal i -> j).
+        """
+        import pandas as pd
+        st = self.state
+        idx, ov, fn = active_contacts(st.P, self._pi, self._pj, self._pfs, self._kn)
+        i, j = self._pi[idx], self._pj[idx]
+        dx, dy = st.x_m[j] - st.x_m[i], st.y_m[j] - st.y_m[i]
+        d = np.hypot(dx, dy)
+        return pd.DataFrame({"i": i, "j": j, "overlap_m": ov, "normal_force_N": fn,
+                             "shear_force_N": self._pfs[idx], "nx": dx / d, "ny": dy / d})

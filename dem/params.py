@@ -1,0 +1,207 @@
+"""Micro-parameters of the bonded-particle model (frozen dataclasses, SI units).
+
+Conventions (two-dimensional disks of out-of-plane thickness ``t``)
+-----------------------------------------------------------------
+*Linear contact* (PFC2D 4.0 "ball stiffness" convention): each ball has
+``kn_ball = 2 t E_c``; two balls in series give the contact stiffness
+``kn = kn_ball/2 = t E_c`` (independent of the radii), ``ks = kn / (kn/ks)``.
+Normal force ``Fn = kn * overlap`` (compression positive), shear force updated
+incrementally ``Fs <- Fs - ks * dus`` and capped at ``mu * Fn`` (Coulomb).
+Walls use the same law with their own stiffness (default: the contact's).
+
+*Parallel bond* (Potyondy & Cundall 2004): bond radius ``Rb = lambda*min(ri, rj)``,
+area ``A = 2 Rb t``, second moment ``I = (2 Rb)^3 t / 12``, bond stiffness per
+unit area ``kbn = Eb / (ri + rj)``, ``kbs = kbn / (kbn/kbs)``; the forces are
+updated incrementally: ``dFn = kbn A dun`` (tension positive), ``dFs = -kbs A dus``,
+``dM = -kbn I dtheta``. Maximum stresses ``sigma = Fn/A + |M| Rb / I`` (tension
+positive) and ``tau = |Fs|/A``. Failure: tension when ``sigma >= sigma_c``, else
+shear when ``tau >= c - sigma tan(phi)``. A broken bond is gone; the linear
+contact, which always acts in parallel with an intact bond, carries on.
+
+References
+----------
+Potyondy, D.O. & Cundall, P.A. (2004). A bonded-particle model for rock.
+Int. J. Rock Mech. Min. Sci. 41, 1329-1364. doi:10.1016/j.ijrmms.2004.09.011
+Itasca (2008). PFC2D 4.0 manual, Theory and Background, sections 1.2-2.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from .errors import DemError
+
+__all__ = ["ContactParams", "BondParams", "DampingParams", "restitution_to_damping_ratio",
+           "damping_ratio_to_restitution", "FAILURE_CRITERIA"]
+
+#: bond failure rules: Potyondy-Cundall (tension then Mohr-Coulomb shear) or the
+#: additive rule of LAMMPS bpm/rotational (Fr/Frc + |Fs|/Fsc + |M|/Mc >= 1)
+FAILURE_CRITERIA = {"potyondy_cundall": 0, "bpm_additive": 1}
+
+
+def _positive(name, value, allow_zero=False):
+    v = float(value)
+    if not math.isfinite(v) or v < 0 or (v == 0 and not allow_zero):
+        raise DemError(f"{name}={value!r}: must be a finite number "
+                       f"{'>= 0' if allow_zero else '> 0'}")
+    return v
+
+
+@dataclass(frozen=True)
+class ContactParams:
+    """Linear frictional contact between particles (and default for walls).
+
+    Parameters
+    ----------
+    modulus_Pa : float
+        Contact (ball) modulus E_c; ``kn = t * E_c``. [Pa]
+    stiffness_ratio : float
+        Normal to shear stiffness ratio kn/ks. [-]
+    friction : float
+        Coulomb friction coefficient mu. [-]
+    normal_damping_ratio : float
+        Viscous normal damping as a fraction of critical, ``c = 2 zeta sqrt(m_eff kn)``. [-]
+    shear_damping_ratio : float
+        Viscous shear damping as a fraction of critical (with ks). [-]
+    """
+
+    modulus_Pa: float = 40e9
+    stiffness_ratio: float = 2.5
+    friction: float = 0.5
+    normal_damping_ratio: float = 0.0
+    shear_damping_ratio: float = 0.0
+
+    def __post_init__(self):
+        _positive("ContactParams.modulus_Pa", self.modulus_Pa)
+        _positive("ContactParams.stiffness_ratio", self.stiffness_ratio)
+        _positive("ContactParams.friction", self.friction, allow_zero=True)
+        for nm in ("normal_damping_ratio", "shear_damping_ratio"):
+            v = _positive(f"ContactParams.{nm}", getattr(self, nm), allow_zero=True)
+            if v >= 1.0:
+                raise DemError(f"ContactParams.{nm}={v}: must be < 1 (under-damped contact)")
+
+    def kn_N_m(self, thickness_m: float) -> float:
+        """Contact normal stiffness ``kn = t E_c``. [N/m]"""
+        return float(thickness_m) * self.modulus_Pa
+
+    def ks_N_m(self, thickness_m: float) -> float:
+        """Contact shear stiffness ``ks = kn / ratio``. [N/m]"""
+        return self.kn_N_m(thickness_m) / self.stiffness_ratio
+
+
+@dataclass(frozen=True)
+class BondParams:
+    """Potyondy-Cundall parallel bond.
+
+    Parameters
+    ----------
+    modulus_Pa : float
+        Bond modulus Eb; ``kbn = Eb / L`` with ``L = ri + rj`` (or `length_m`). [Pa]
+    stiffness_ratio : float
+        kbn/kbs. [-]
+    tensile_strength_Pa : float
+        Mean tensile strength sigma_c. [Pa]
+    cohesion_Pa : float
+        Mean shear strength (cohesion) c. [Pa]
+    friction_angle_deg : float
+        Bond friction angle phi in the shear strength ``c - sigma tan(phi)``. [deg]
+    radius_multiplier : float
+        lambda in ``Rb = lambda * min(ri, rj)``. [-]
+    tensile_strength_sd_Pa, cohesion_sd_Pa : float
+        Standard deviation of normally distributed strengths (truncated at 0.01 of
+        the mean); needs a seeded ``rng`` in `dem.bonds.add_bonds`. [Pa]
+    radius_m : float, optional
+        Fixed bond radius for every bond instead of ``lambda*min(ri, rj)`` (LAMMPS BPM
+        per-type coefficients). [m]
+    length_m : float, optional
+        Fixed length in ``kbn = Eb/L`` instead of ``ri + rj``. [m]
+    failure : str
+        ``"potyondy_cundall"`` (default) or ``"bpm_additive"``. [-]
+    normal_viscosity_N_s_m, shear_viscosity_N_s_m : float
+        Optional dashpots in parallel with the bond springs (LAMMPS BPM damping). [N s/m]
+    bending_viscosity_N_m_s : float
+        Optional rotational dashpot on the relative rotation rate. [N m s/rad]
+    """
+
+    modulus_Pa: float = 40e9
+    stiffness_ratio: float = 2.5
+    tensile_strength_Pa: float = 44e6
+    cohesion_Pa: float = 44e6
+    friction_angle_deg: float = 0.0
+    radius_multiplier: float = 1.0
+    tensile_strength_sd_Pa: float = 0.0
+    cohesion_sd_Pa: float = 0.0
+    radius_m: float | None = None
+    length_m: float | None = None
+    failure: str = "potyondy_cundall"
+    normal_viscosity_N_s_m: float = 0.0
+    shear_viscosity_N_s_m: float = 0.0
+    bending_viscosity_N_m_s: float = 0.0
+
+    def __post_init__(self):
+        for nm in ("modulus_Pa", "stiffness_ratio", "tensile_strength_Pa", "cohesion_Pa",
+                   "radius_multiplier"):
+            _positive(f"BondParams.{nm}", getattr(self, nm))
+        for nm in ("tensile_strength_sd_Pa", "cohesion_sd_Pa", "normal_viscosity_N_s_m",
+                   "shear_viscosity_N_s_m", "bending_viscosity_N_m_s"):
+            _positive(f"BondParams.{nm}", getattr(self, nm), allow_zero=True)
+        phi = float(self.friction_angle_deg)
+        if not (0.0 <= phi < 90.0):
+            raise DemError(f"BondParams.friction_angle_deg={phi}: must be in [0, 90)")
+        for nm in ("radius_m", "length_m"):
+            if getattr(self, nm) is not None:
+                _positive(f"BondParams.{nm}", getattr(self, nm))
+        if self.failure not in FAILURE_CRITERIA:
+            raise DemError(f"BondParams.failure={self.failure!r}: must be one of "
+                           f"{sorted(FAILURE_CRITERIA)}")
+
+
+@dataclass(frozen=True)
+class DampingParams:
+    """Non-viscous (local) damping of PFC.
+
+    Parameters
+    ----------
+    local : float
+        alpha in ``F_d = -alpha |F| sign(v)`` applied per degree of freedom
+        (x, y, rotation); 0.7 is PFC's default for quasi-static tests. [-]
+    """
+
+    local: float = 0.0
+
+    def __post_init__(self):
+        a = _positive("DampingParams.local", self.local, allow_zero=True)
+        if a >= 1.0:
+            raise DemError(f"DampingParams.local={a}: must be in [0, 1)")
+
+
+def restitution_to_damping_ratio(e: float) -> float:
+    """Critical damping ratio of a linear spring-dashpot giving restitution `e`.
+
+    Parameters
+    ----------
+    e : float
+        Coefficient of restitution, 0 < e <= 1. [-]
+
+    Returns
+    -------
+    float
+        zeta = -ln e / sqrt(pi^2 + ln^2 e). [-]
+
+    Notes
+    -----
+    Inverse of ``e = exp(-zeta pi / sqrt(1 - zeta^2))`` (LAMMPS ``coeff_restitution``).
+    """
+    e = float(e)
+    if not (0.0 < e <= 1.0):
+        raise DemError(f"restitution e={e}: must be in (0, 1]")
+    le = math.log(e)
+    return -le / math.sqrt(math.pi ** 2 + le * le)
+
+
+def damping_ratio_to_restitution(zeta: float) -> float:
+    """Restitution ``e = exp(-zeta pi / sqrt(1 - zeta^2))`` of a linear spring-dashpot. [-]"""
+    zeta = float(zeta)
+    if not (0.0 <= zeta < 1.0):
+        raise DemError(f"damping ratio zeta={zeta}: must be in [0, 1)")
+    return math.exp(-zeta * math.pi / math.sqrt(1.0 - zeta * zeta))
