@@ -1,0 +1,195 @@
+"""Formula models: any table, a target column and a statsmodels formula.
+
+`FormulaModel` wraps ``statsmodels.formula.api.ols`` so that the loop can treat a
+response surface (the thesis's 8-term K or C polynomial, `damper.surfaces`) or
+any fitted relation like the bit-rock ROM: fit, predict, residuals, nested
+extension by one more term. An effect added to a formula model is a term of
+the formula (for example a preload term in a damper surface).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from labdata.errors import InputError
+
+__all__ = ["FormulaModel", "FormulaFit", "POLY8_RHS", "named_formula"]
+
+POLY8_RHS = ("I(x**2 * y**2) + I(x**2 * y) + I(x * y**2) + I(x**2) + x + I(y**2) + y")
+
+
+def named_formula(name, target):
+    """Right-hand side of a named model (``poly8``: the thesis 8-term surface)."""
+    if name == "poly8":
+        try:  # prefer the damper package's definition when it exists
+            from damper.surfaces import poly8_formula
+            return poly8_formula(target).split("~", 1)[1].strip()
+        except ImportError:  # pragma: no cover - damper is part of the suite
+            return POLY8_RHS
+    raise InputError(f"model {name!r}: unknown named formula model; known: poly8")
+
+
+def _with_xy(table):
+    t = table.copy()
+    if "amplitude_mm" in t.columns and "x" not in t.columns:
+        t["x"] = t["amplitude_mm"]
+    if "frequency_hz" in t.columns and "y" not in t.columns:
+        t["y"] = t["frequency_hz"]
+    return t
+
+
+@dataclass(frozen=True)
+class FormulaModel:
+    """A target column explained by a statsmodels formula right-hand side.
+
+    Parameters
+    ----------
+    target : str
+        Column to explain (units as in the table).
+    rhs : str
+        Right-hand side of the formula (``"x + y"``, ``POLY8_RHS``).
+    terms : tuple of str
+        Terms added by the loop (kept separately to report them).
+    log : bool
+        Fit log(target) (multiplicative effects); predictions are back-transformed.
+    """
+
+    target: str
+    rhs: str
+    terms: tuple = ()
+    log: bool = False
+
+    name = "formula"
+
+    @property
+    def transform(self):
+        return "log" if self.log else "identity"
+
+    @property
+    def formula(self) -> str:
+        lhs = f"np.log({self.target})" if self.log else self.target
+        return f"{lhs} ~ " + " + ".join([self.rhs, *self.terms])
+
+    def with_effect(self, term):
+        """A copy with one more formula term (``generic:<col>`` adds the column)."""
+        if term.startswith("generic:"):
+            term = term.split(":", 1)[1]
+        return replace(self, terms=self.terms + (term,))
+
+    def used_columns(self) -> set:
+        import patsy
+        cols = {self.target}
+        try:
+            desc = patsy.ModelDesc.from_formula(self.formula)
+        except Exception:  # noqa: BLE001 - reported when fitting
+            return cols
+        for side in (desc.lhs_termlist, desc.rhs_termlist):
+            for term in side:
+                for f in term.factors:
+                    cols.update(_names_in(f.name()))
+        if {"x", "y"} & cols:
+            cols.update({"amplitude_mm", "frequency_hz"})
+        return cols
+
+    def describe(self) -> list[str]:
+        return [self.formula]
+
+    def cv_predict(self, table, folds, start=None):
+        """Held-out predictions over ``folds``: the design matrix is built once and
+        each fold is an ordinary least-squares solve (the same numbers as refitting
+        the formula, for the stateless terms of a response surface)."""
+        import patsy
+        data = _with_xy(table).replace([np.inf, -np.inf], np.nan)
+        try:
+            yv, xm = patsy.dmatrices(self.formula, data, return_type="matrix",
+                                     NA_action="raise")
+        except Exception as exc:  # patsy raises several types
+            first = (str(exc).strip().splitlines() or [type(exc).__name__])[0]
+            raise InputError(f"formula {self.formula!r} cannot be evaluated on the table: "
+                             f"{first}") from None
+        yv = np.asarray(yv, float).ravel()
+        xm = np.asarray(xm, float)
+        pred = np.full(len(yv), np.nan)
+        allrows = np.arange(len(yv))
+        for test in folds:
+            train = np.setdiff1d(allrows, test)
+            beta = np.linalg.lstsq(xm[train], yv[train], rcond=None)[0]
+            pred[test] = xm[test] @ beta
+        return np.exp(pred) if self.log else pred
+
+    def fit(self, table) -> "FormulaFit":
+        """OLS fit of the formula on the table.
+
+        Raises
+        ------
+        InputError
+            Missing target, a formula patsy cannot evaluate, or too few rows.
+        """
+        import patsy
+        import statsmodels.formula.api as smf
+        if self.target not in table.columns:
+            raise InputError(f"target column {self.target!r} not in the table (columns: "
+                             f"{', '.join(map(str, table.columns))})")
+        data = _with_xy(table).replace([np.inf, -np.inf], np.nan)
+        try:
+            y, design = patsy.dmatrices(self.formula, data, return_type="dataframe",
+                                        NA_action="raise")
+        except Exception as exc:  # patsy raises several types
+            first = (str(exc).strip().splitlines() or [type(exc).__name__])[0]
+            raise InputError(f"formula {self.formula!r} cannot be evaluated on the table: "
+                             f"{first}") from None
+        if len(y) <= design.shape[1]:
+            raise InputError(f"formula {self.formula!r}: {len(y)} rows for "
+                             f"{design.shape[1]} terms; need more rows than terms")
+        res = smf.ols(self.formula, data=data).fit()
+        return FormulaFit(model=self, results=res, n=int(res.nobs))
+
+
+def _names_in(expr):
+    import re
+    return set(re.findall(r"[A-Za-z_][A-Za-z0-9_]*", expr)) - {"I", "np", "log", "exp", "C"}
+
+
+@dataclass
+class FormulaFit:
+    """A fitted formula model (statsmodels results in ``results``)."""
+
+    model: FormulaModel
+    results: object
+    n: int
+
+    @property
+    def n_free(self) -> int:
+        return int(self.results.df_model) + 1
+
+    @property
+    def resid(self) -> np.ndarray:
+        return np.asarray(self.results.resid, dtype=float)
+
+    @property
+    def rss(self) -> float:
+        return float(self.results.ssr)
+
+    @property
+    def params(self) -> dict:
+        return {k: float(v) for k, v in self.results.params.items()}
+
+    def predict(self, table) -> np.ndarray:
+        """Predicted target for the rows of ``table`` (target units)."""
+        p = np.asarray(self.results.predict(_with_xy(table)), dtype=float)
+        return np.exp(p) if self.model.log else p
+
+    def interval(self, name, confidence=0.95):
+        """(estimate, low, high) of one coefficient."""
+        ci = self.results.conf_int(alpha=1 - confidence)
+        key = name if name in ci.index else _match(name, ci.index)
+        return (float(self.results.params[key]), float(ci.loc[key, 0]), float(ci.loc[key, 1]))
+
+
+def _match(term, index):
+    for k in index:
+        if k.replace(" ", "") == term.replace(" ", ""):
+            return k
+    raise InputError(f"term {term!r} not among the fitted coefficients {list(index)}")
+

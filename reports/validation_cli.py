@@ -1,0 +1,151 @@
+"""``bitrock loop``: model vs measured, trace the residual to a missing effect, add it, repeat.
+
+`loop_report` is the function behind the command, usable from Python; the
+handler only parses arguments and prints.
+"""
+from __future__ import annotations
+
+import argparse
+import re
+from pathlib import Path
+
+import pandas as pd
+
+from labdata import jsonio
+from labdata.errors import FormatError, InputError
+
+__all__ = ["register", "loop_report", "read_table_or_campaign"]
+
+EPILOG = """\
+INPUT is a CSV table (one row per measured item: drill-off steps, damper records,
+anything) or a campaign folder (its drill-off logs are loaded with
+labdata.campaign.load_campaign and analysed step by step with labdata.analysis).
+
+--model: 'rom' (the bit-rock reduced-order model; target rop_m_per_h), 'poly8'
+(the thesis 8-term surface in x = amplitude_mm, y = frequency_hz) or a
+statsmodels formula right-hand side such as 'x + y + I(x**2)'. Default: rom for a
+campaign or a table with wob_kN, else poly8.
+
+JSON fields: target, conclusion, found (effects added, in order), n_rows,
+elapsed_s, model (the final model's laws or formula), settings (alpha, min_gain,
+correction, n_folds, confidence), error_initial / error_final (held-out rmse, mae,
+max with *_ci bootstrap intervals, target units), iterations: each with
+iteration, effect (null = nothing passed), kind, mechanism, change, p_value,
+p_adjusted (Holm or BH), cv_gain (relative held-out RMSE reduction on the working
+scale), size (parameter, estimate, ci_low, ci_high), error_before, error_after,
+candidates (every candidate's q, f_stat, p_value, p_adjusted, cv_rmse_work,
+cv_gain, applicable, reason, passed); final_sizes: each added effect's
+parameters refitted together in the final model (effect, parameter, estimate,
+ci_low, ci_high).
+"""
+
+
+def read_table_or_campaign(path, windows="detect") -> tuple[pd.DataFrame, str]:
+    """A table from a CSV file, or the step table of a campaign folder.
+
+    Returns
+    -------
+    (pandas.DataFrame, str)
+        The table and ``"campaign"`` or ``"table"``.
+
+    Raises
+    ------
+    FileNotFoundError
+        The path does not exist.
+    FormatError
+        A CSV that pandas cannot parse, or an empty one.
+    InputError
+        A campaign folder without drill-off logs.
+    """
+    p = Path(path)
+    if not p.exists():
+        raise FileNotFoundError(f"{path}: no such file or folder")
+    if p.is_dir():
+        from labdata.campaign import load_campaign
+
+        from .validation.tables import campaign_step_table
+        camp = load_campaign(p)
+        logs = camp.by_kind("drilloff")
+        if not logs:
+            extra = f"; failures: {camp.failures[:3]}" if camp.failures else ""
+            raise InputError(f"{path}: the campaign folder has no drill-off log{extra}")
+        return campaign_step_table(logs, windows=windows), "campaign"
+    try:
+        table = pd.read_csv(p, comment="#")
+    except (pd.errors.ParserError, UnicodeDecodeError, pd.errors.EmptyDataError) as exc:
+        raise FormatError(p, f"not a readable CSV table: {str(exc).splitlines()[0]}") from None
+    if table.empty:
+        raise FormatError(p, "the table has no rows")
+    return table, "table"
+
+
+def loop_report(path, target=None, model=None, candidates=None, calibration=None,
+                alpha=0.05, min_gain=0.10, groups=None, seed=0):
+    """Run the loop on a file or folder and return ``(LoopResult, table)``."""
+    from .validation.loop import loop_drilloff, loop_surface
+    table, kind = read_table_or_campaign(path)
+    if model is None:
+        model = "rom" if kind == "campaign" or "wob_kN" in table.columns else "poly8"
+    kw = {"alpha": alpha, "min_gain": min_gain, "seed": seed}
+    if groups is not None:
+        if groups not in table.columns:
+            raise InputError(f"--groups: column {groups!r} not in the table")
+        kw["groups"] = groups
+    if model == "rom":
+        cal = read_table_or_campaign(calibration)[0] if calibration else None
+        res = loop_drilloff(table, calibration=cal, candidates=candidates,
+                            target=target or "rop_m_per_h", **kw)
+    else:
+        if target is None:
+            raise InputError("--target is required with a formula or poly8 model "
+                             "(e.g. --target stiffness_kN_mm)")
+        if calibration:
+            raise InputError("--calibration applies to the rom model only")
+        if model != "poly8" and not re.search(r"[A-Za-z_]", model):
+            raise InputError(f"--model {model!r}: expected rom, poly8 or a formula")
+        res = loop_surface(table, target, rhs=model, candidates=candidates, **kw)
+    return res, table
+
+
+def _handler(args) -> int:
+    res, table = loop_report(args.input, args.target, args.model, args.candidates,
+                             args.calibration, args.alpha, args.min_gain, args.groups,
+                             args.seed)
+    if args.figures:
+        from .validation.figures import (plot_error_bars, plot_measured_vs_predicted,
+                                         plot_residuals_before_after)
+        out = Path(args.figures)
+        out.mkdir(parents=True, exist_ok=True)
+        plot_residuals_before_after(res, table).savefig(out / "loop_residuals.png", dpi=120)
+        plot_error_bars(res).savefig(out / "loop_errors.png", dpi=120)
+        plot_measured_vs_predicted(res).savefig(out / "loop_measured_predicted.png", dpi=120)
+    if args.json:
+        print(jsonio.dumps(res.to_dict()))
+    else:
+        print(res.summary())
+    return 0
+
+
+def register(subparsers):
+    """Add ``bitrock loop``."""
+    p = subparsers.add_parser(
+        "loop", help="validation loop: residual -> missing effect -> model -> error before/after",
+        description="Model vs measured: find the residual, trace it to a missing effect, add "
+                    "it, repeat; error before and after on held-out folds.", epilog=EPILOG,
+        formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("input", metavar="CAMPAIGN_OR_TABLE", help="campaign folder or CSV table")
+    p.add_argument("--target", help="column to explain (default rop_m_per_h for rom)")
+    p.add_argument("--model", help="rom, poly8 or a formula right-hand side")
+    p.add_argument("--candidates", nargs="+", metavar="NAME",
+                   help="candidate effects to test (default all, plus 'generic')")
+    p.add_argument("--calibration", metavar="PATH",
+                   help="calibration table or campaign for the rom's constants (a baseline "
+                        "campaign; without it they are fitted on INPUT)")
+    p.add_argument("--alpha", type=float, default=0.05, help="Holm level (default 0.05)")
+    p.add_argument("--min-gain", type=float, default=0.10,
+                   help="minimum held-out RMSE reduction to add an effect (default 0.10)")
+    p.add_argument("--groups", help="column holding out whole groups (default: run)")
+    p.add_argument("--seed", type=int, default=0, help="seed of folds and bootstrap")
+    p.add_argument("--figures", metavar="DIR", help="write the loop's figures here")
+    p.add_argument("--json", action="store_true", help="JSON output (fields in the epilog)")
+    p.set_defaults(func=_handler)
