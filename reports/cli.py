@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import os
 import sys
 
 from labdata.errors import BitrockError
@@ -78,6 +79,13 @@ def main(argv=None) -> int:
     except KeyboardInterrupt:
         print("bitrock: interrupted", file=sys.stderr)
         return 130
+    except BrokenPipeError:
+        # the reader went away (``bitrock inspect ... | head``): not an error of ours
+        try:
+            sys.stdout = open(os.devnull, "w")
+        except OSError:
+            pass
+        return EXIT_OK
     except Exception as exc:  # an unexpected failure is a bug: say so plainly
         if args.traceback:
             raise
