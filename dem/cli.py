@@ -24,13 +24,16 @@ TAGS = {5000: "5k", 20000: "20k"}
 
 
 def register(subparsers) -> None:
-    p = subparsers.add_parser("dem", help="2D bonded-particle DEM (engine benchmark)")
+    p = subparsers.add_parser("dem", help="2D bonded-particle DEM: engine benchmark, cutting "
+                                          "runs and sweeps")
     sub = p.add_subparsers(dest="dem_command", metavar="DEM_COMMAND")
     b = sub.add_parser(
         "bench", help="particle-steps/s of the Numba engine vs LAMMPS on the cutting benchmark",
         description=_bench.__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     _bench_arguments(b)
     b.set_defaults(func=_bench)
+    from .cutting_cli import register_cutting
+    register_cutting(sub)
     p.set_defaults(func=lambda args: (p.print_help(), 0)[1])
 
 

@@ -1,0 +1,87 @@
+"""Build a `CuttingRun` from a parsed configuration (`dem.cutting.config`)."""
+from __future__ import annotations
+
+import dataclasses
+from importlib import resources
+
+import numpy as np
+
+from ..calibration import build_state
+from ..errors import DemError
+from ..genesis import Specimen
+from ..materials import calibrated_ledgerwood
+from ..params import DampingParams
+from .cleaning import Cleaning
+from .environment import Cutter, CuttingRun
+from .outputs import CUTTER_LAYOUTS
+from .tool import PvardTool, RigidTool
+
+__all__ = ["build_run", "shipped_specimen"]
+
+
+def shipped_specimen(cutter_width_m=1.0, layer_m=None):
+    """The shipped calibrated Ledgerwood specimen (seed 0) as a state.
+
+    Parameters
+    ----------
+    cutter_width_m : float
+        Out-of-plane width Z given to the state (forces scale with it). [m]
+    layer_m : float, optional
+        Keep only the top layer of this thickness. [m]
+
+    Returns
+    -------
+    state : dem.State
+    material : dem.materials.Material
+    """
+    mat = calibrated_ledgerwood()
+    with resources.files("dem").joinpath("data/ledgerwood_specimen_seed0.npz").open("rb") as f:
+        sp = Specimen.from_npz(f)
+    sp = dataclasses.replace(sp, thickness_m=float(cutter_width_m))
+    st = build_state(sp, mat)
+    if layer_m is not None:
+        if not (0 < layer_m <= sp.height_m):
+            raise DemError(f"layer_mm={layer_m * 1e3!r} must be in (0, {sp.height_m * 1e3}]")
+        st = st.subset(st.y_m > sp.height_m - float(layer_m))
+    return st, mat
+
+
+def build_run(cfg):
+    """A `CuttingRun` and the run's distance from a configuration dict.
+
+    Returns
+    -------
+    run : CuttingRun
+    distance_m : float
+    material : Material
+    """
+    spec, cut, r, tl, cl = (cfg["specimen"], cfg["cutter"], cfg["run"], cfg["tool"],
+                            cfg["cleaning"])
+    st, mat = shipped_specimen(spec["cutter_width_mm"] * 1e-3, spec["layer_mm"] * 1e-3)
+    # a seed jitters the specimen's initial velocities only (the specimen is the shipped one)
+    rng = np.random.default_rng(r["seed"])
+    st.vx_m_s[:] = rng.normal(0.0, 1e-4, st.n)
+    cutter = Cutter(cut["length_mm"] * 1e-3, cut["back_rake_deg"], cut["friction"],
+                    cut["second"])
+    tool = None
+    if tl is not None:
+        if tl["layout"] not in CUTTER_LAYOUTS:
+            raise DemError(f"[tool] layout={tl['layout']!r} must be one of "
+                           f"{sorted(CUTTER_LAYOUTS)}")
+        w = tl["wob_kN"] * 1e3 / CUTTER_LAYOUTS[tl["layout"]]["n_cutters"]
+        if tl["kind"] == "rigid":
+            tool = RigidTool(w, tl["mass_kg"], tl["cutter_mass_kg"])
+        elif tl["kind"] == "pvard":
+            tool = PvardTool(w, tl["stiffness_kN_per_mm"] * 1e6, tl["damping_N_s_per_m"],
+                             tl["mass_kg"], tl["cutter_mass_kg"])
+        else:
+            raise DemError(f"[tool] kind={tl['kind']!r} must be 'rigid' or 'pvard'")
+    cleaning = (None if cl["level"] == 0 else
+                Cleaning(cl["level"], cl["zone_mm"] * 1e-3, cl["every_steps"]))
+    run = CuttingRun(st, mat.contact, DampingParams(mat.local_damping), cutter,
+                     speed_m_s=r["speed_m_s"],
+                     depth_m=None if r["depth_mm"] is None else r["depth_mm"] * 1e-3,
+                     tool=tool, pressure_Pa=r["pressure_MPa"] * 1e6, cleaning=cleaning,
+                     chunk_steps=r["chunk_steps"], sample_steps=r["sample_steps"],
+                     safety=r["safety"])
+    return run, r["distance_mm"] * 1e-3, mat

@@ -1,0 +1,144 @@
+"""Sweeps of cutting runs: WOB x BHP x tool, parallel, resumable, on Dask if asked.
+
+Each run's inputs (its resolved configuration) are hashed (SHA-256 of the
+sorted JSON, with `CACHE_VERSION`); a finished run is stored as
+``<cache>/<key>.json`` (the summary row) and ``<cache>/<key>.npz`` (the time
+series, arrays only: no pickle). A sweep skips keys already in the cache, so
+an interrupted sweep resumes where it stopped. Runs go to local processes
+(`concurrent.futures.ProcessPoolExecutor`) or, given a scheduler address, to a
+`dask.distributed` cluster; a tqdm bar shows progress.
+"""
+from __future__ import annotations
+
+import copy
+import hashlib
+import json
+import math
+import os
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from ..errors import DemError
+from .config import PSI_PA
+
+__all__ = ["CACHE_VERSION", "expand", "run_key", "run_one", "run_sweep"]
+
+#: bump when the model changes so old cached results are not reused
+CACHE_VERSION = "dem.cutting/1"
+
+
+def expand(sweep) -> list[dict]:
+    """The run configurations of a sweep, in a fixed order."""
+    runs = []
+    for tool in sweep["tools"]:
+        for wob in sweep["wob_kN"]:
+            for psi in sweep["pressure_psi"]:
+                for seed in sweep["seeds"]:
+                    cfg = copy.deepcopy(sweep["base"])
+                    cfg["tool"] = dict(cfg["tool"], kind=tool, wob_kN=float(wob))
+                    cfg["run"]["pressure_MPa"] = float(psi) * PSI_PA / 1e6
+                    cfg["run"]["seed"] = int(seed)
+                    runs.append(cfg)
+    return runs
+
+
+def run_key(cfg) -> str:
+    """Hash of a run's inputs. [-]"""
+    text = json.dumps({"version": CACHE_VERSION, "config": cfg}, sort_keys=True)
+    return hashlib.sha256(text.encode()).hexdigest()[:20]
+
+
+def run_one(cfg) -> tuple[dict, dict]:
+    """Run one configuration; returns (summary row, series as a dict of arrays)."""
+    from .build import build_run
+    from .outputs import summarize
+    run, distance, mat = build_run(cfg)
+    res = run.run(distance)
+    layout = cfg["tool"]["layout"] if cfg["tool"] else "lab"
+    row = summarize(res, rpm=cfg["output"]["rpm"], layout=layout, porosity=mat.porosity)
+    row["seed"] = cfg["run"]["seed"]
+    series = {c: res.series[c].to_numpy(dtype=float) for c in res.series.columns}
+    return row, series
+
+
+def _store(cache, key, row, series):
+    tmp = cache / f"{key}.json.tmp"
+    clean = {k: (None if isinstance(v, float) and not math.isfinite(v) else v)
+             for k, v in row.items()}
+    np.savez_compressed(cache / f"{key}.npz", **series)
+    tmp.write_text(json.dumps(clean, sort_keys=True, default=float))
+    os.replace(tmp, cache / f"{key}.json")     # the json marks the run as finished
+
+
+def _load(cache, key):
+    p = cache / f"{key}.json"
+    if not p.exists():
+        return None
+    try:
+        return json.loads(p.read_text())
+    except json.JSONDecodeError as e:
+        raise DemError(f"{p}: corrupt cache entry ({e}); delete it to rerun") from None
+
+
+def run_sweep(sweep, cache, workers=None, scheduler=None, progress=True) -> pd.DataFrame:
+    """Run (or resume) a sweep; returns the results table, one row per run.
+
+    Parameters
+    ----------
+    sweep : dict
+        From `dem.cutting.config.parse_sweep_config`.
+    cache : path-like
+        Cache folder (created). [-]
+    workers : int, optional
+        Local processes; default the CPU count. 1 runs in this process. [-]
+    scheduler : str, optional
+        Address of a dask.distributed scheduler (``tcp://host:8786``) or a
+        ``distributed.Client``; the runs then go to that cluster. [-]
+    progress : bool
+        Show a tqdm progress bar. [-]
+    """
+    from tqdm.auto import tqdm
+    cache = Path(cache)
+    cache.mkdir(parents=True, exist_ok=True)
+    cfgs = expand(sweep)
+    keys = [run_key(c) for c in cfgs]
+    rows = {k: _load(cache, k) for k in keys}
+    todo = [(k, c) for k, c in zip(keys, cfgs) if rows[k] is None]
+    bar = tqdm(total=len(cfgs), initial=len(cfgs) - len(todo), disable=not progress,
+               desc="dem sweep", unit="run")
+    if todo and scheduler is not None:
+        from distributed import Client
+        client = scheduler if isinstance(scheduler, Client) else Client(scheduler)
+        try:
+            from distributed import as_completed as das_completed
+            futs = {client.submit(run_one, c, key=f"dem-cut-{k}", pure=False): k for k, c in todo}
+            for f in das_completed(futs):
+                k = futs[f]
+                row, series = f.result()
+                _store(cache, k, row, series)
+                rows[k] = row
+                bar.update()
+        finally:
+            if not isinstance(scheduler, Client):
+                client.close()
+    elif todo and (workers == 1 or len(todo) == 1):
+        for k, c in todo:
+            row, series = run_one(c)
+            _store(cache, k, row, series)
+            rows[k] = row
+            bar.update()
+    elif todo:
+        with ProcessPoolExecutor(max_workers=workers) as ex:
+            futs = {ex.submit(run_one, c): k for k, c in todo}
+            for f in as_completed(futs):
+                k = futs[f]
+                row, series = f.result()
+                _store(cache, k, row, series)
+                rows[k] = row
+                bar.update()
+    bar.close()
+    table = pd.DataFrame([dict(rows[k], key=k) for k in keys])
+    return table

@@ -1,0 +1,111 @@
+"""The cutting environment on a small bonded hex-lattice block."""
+import math
+
+import numpy as np
+import pytest
+
+import dem
+from dem.cutting import Cleaning, Cutter, CuttingRun, PvardTool, RigidTool, summarize
+from dem.errors import DemError
+
+R = 0.5e-3
+BOND = dem.BondParams(tensile_strength_Pa=44e6, cohesion_Pa=44e6)
+
+
+def _block(nx=30, ny=8):
+    st = dem.State.hex_lattice(nx, ny, R, origin_m=(R, R))
+    dem.bond_touching(st, BOND)
+    # a little motion: the engine's relative energy check needs a non-zero energy scale
+    # before the cutter touches (a stress-free lattice at rest has only round-off)
+    st.vx_m_s[:] = np.random.default_rng(0).normal(0.0, 1e-3, st.n)
+    return st
+
+
+def test_cutter_geometry():
+    c = Cutter(length_m=2e-3, back_rake_deg=20.0)
+    face, second = c.segments(0.0, 0.0)
+    t = math.radians(20.0)
+    # perpendicular, equal length, face tilted back by the rake from the vertical
+    u = np.subtract(face[2:], face[:2])
+    v = np.subtract(second[2:], second[:2])
+    assert abs(np.dot(u, v)) < 1e-15 and np.hypot(*u) == pytest.approx(2e-3)
+    assert np.hypot(*v) == pytest.approx(2e-3)
+    assert math.atan2(-u[0], u[1]) == pytest.approx(t)
+    assert second[2:] == (0.0, 0.0)                          # lowest point
+    up = Cutter(length_m=2e-3, second="up").segments(0.0, 0.0)
+    assert min(up[0][1], up[0][3], up[1][1], up[1][3]) == 0.0
+    with pytest.raises(DemError, match="back_rake_deg"):
+        Cutter(back_rake_deg=50.0)
+    with pytest.raises(DemError, match="'down' or 'up'"):
+        Cutter(second="sideways")
+
+
+def test_fixed_depth_cut_forces_work_and_cracks():
+    st = _block()
+    n0 = st.n
+    run = CuttingRun(st, dem.ContactParams(), dem.DampingParams(0.7),
+                     Cutter(length_m=2e-3, second="up"), speed_m_s=4.0, depth_m=1.0e-3,
+                     sample_steps=50, cleaning=Cleaning(1, zone_m=3e-3, every_steps=500))
+    res = run.run(0.012)
+    s = res.series
+    assert np.allclose(s["doc_m"], 1.0e-3)                   # held at depth
+    row = summarize(res)
+    assert row["fs_mean_N"] > 0 and row["crack_events"] > 10
+    assert (res.breaks["energy_J"] > 0).all()
+    # the cutter's work is the integral of Fx dx (no vertical motion): the two MSE agree
+    assert row["mse_energy_Pa"] == pytest.approx(row["mse_thesis_Pa"], rel=0.1)
+    # deleted particles are accounted for, area and count
+    d = res.deleted
+    assert len(d) == n0 - run.state.n
+    assert s["deleted_area_m2"].iloc[-1] == pytest.approx(float(np.sum(np.pi * d["r_m"] ** 2)))
+    assert res.fragments["n_particles"].sum() == len(d)
+    # bond-break records keep original particle ids after deletions
+    assert res.breaks["i"].max() < n0 and res.breaks["time_s"].is_monotonic_increasing
+
+
+def test_pvard_tool_in_the_air_vibrates_at_its_natural_frequency():
+    st = _block(12, 4)
+    M, m, K = 1.0, 0.5, 2.0e8
+    tool = PvardTool(0.0, K, 0.0, mass_kg=M, cutter_mass_kg=m, initial_deflection_m=1e-5)
+    top = float((st.y_m + st.r_m).max())
+    run = CuttingRun(st, speed_m_s=1.0, tool=tool, surface_y_m=top + 5e-3, engage_m=-1.0,
+                     chunk_steps=2, sample_steps=4)
+    wn = tool.natural_frequency_rad_s()
+    res = run.run(1.0 * 4 * 2 * math.pi / wn)
+    s = res.series
+    t = s["time_s"].to_numpy()
+    y = s["tip_y_m"].to_numpy() - (top + 5e-3)
+    # centre of mass at rest: the cutter moves (M / (M + m)) (delta - delta0) about its start
+    exact = M / (M + m) * 1e-5 * (np.cos(wn * t) - 1.0)
+    assert np.max(np.abs(y - exact)) < 0.03 * 1e-5 * M / (M + m) * 2
+    assert wn == pytest.approx(math.sqrt(K * (M + m) / (M * m)))
+    assert (s["fy_N"] == 0).all()
+
+
+def test_rigid_tool_momentum_balance_is_exact():
+    st = _block(20, 6)
+    W = 2.0e4
+    tool = RigidTool(W, mass_kg=2.0, cutter_mass_kg=0.5)
+    run = CuttingRun(st, speed_m_s=4.0, tool=tool, engage_m=0.0)
+    res = run.run(0.006)
+    e = res.series[res.series["engaged"]]
+    assert len(e) > 10
+    J = e["rock_impulse_N_s"].iloc[-1] - e["rock_impulse_N_s"].iloc[0]
+    T = e["time_s"].iloc[-1] - e["time_s"].iloc[0]
+    dv = e["tool_cutter_vy_m_s"].iloc[-1] - e["tool_cutter_vy_m_s"].iloc[0]
+    # (M + m) dv = J - W T over any window
+    assert J - W * T == pytest.approx(2.5 * dv, rel=1e-6, abs=1e-9 * W * T)
+
+
+def test_run_errors():
+    st = _block(6, 3)
+    with pytest.raises(DemError, match="give depth_m"):
+        CuttingRun(st)
+    with pytest.raises(DemError, match="exclude each other"):
+        CuttingRun(st, depth_m=1e-3, tool=RigidTool(1e3))
+    with pytest.raises(DemError, match="speed_m_s"):
+        CuttingRun(st, depth_m=1e-3, speed_m_s=0.0)
+    with pytest.raises(DemError, match="divide"):
+        CuttingRun(st, depth_m=1e-3, chunk_steps=7, sample_steps=50)
+    with pytest.raises(DemError, match="distance_m"):
+        CuttingRun(st, depth_m=1e-3).run(-1.0)

@@ -1,0 +1,106 @@
+"""Tool models against the analytic mass-spring-damper (no rock contact)."""
+import math
+
+import numpy as np
+import pytest
+
+from dem.cutting.tool import G_M_S2, CurveSpring, LinearSpring, PvardTool, RigidTool
+from dem.errors import DemError
+
+
+def _free_response(tool, t_end, dt):
+    n = int(round(t_end / dt))
+    d = np.empty(n + 1)
+    d[0] = tool.deflection_m
+    for k in range(n):
+        tool.advance(0.0, dt)
+        d[k + 1] = tool.deflection_m
+    return np.arange(n + 1) * dt, d
+
+
+def test_pvard_free_vibration_matches_two_mass_solution():
+    # light damping so many cycles are visible
+    M, m, K, C, W = 12.0, 0.8, 2.0e6, 40.0, 1.0e3
+    tool = PvardTool(W, LinearSpring(K), C, mass_kg=M, cutter_mass_kg=m, initial_deflection_m=0.0)
+    mu = M * m / (M + m)
+    wn = math.sqrt(K / mu)
+    zeta = C / (2 * math.sqrt(K * mu))
+    assert tool.natural_frequency_rad_s() == pytest.approx(wn, rel=1e-12)
+    assert tool.damping_ratio() == pytest.approx(zeta, rel=1e-12)
+    t, d = _free_response(tool, 40 * 2 * math.pi / wn, 2e-5)
+    # analytic: mu d'' + C d' + K d = W m / (M + m), d(0) = d'(0) = 0
+    d_eq = W * m / ((M + m) * K)
+    wd = wn * math.sqrt(1 - zeta ** 2)
+    decay = np.exp(-zeta * wn * t)
+    exact = d_eq * (1 - decay * (np.cos(wd * t) + zeta / math.sqrt(1 - zeta ** 2) * np.sin(wd * t)))
+    assert np.max(np.abs(d - exact)) < 0.01 * d_eq
+    # measured frequency (zero crossings) and damping ratio (log decrement)
+    u = d - d_eq
+    up = np.flatnonzero((u[:-1] < 0) & (u[1:] >= 0))
+    tc = t[up] - u[up] * (t[up + 1] - t[up]) / (u[up + 1] - u[up])
+    period = np.mean(np.diff(tc))
+    assert 2 * math.pi / period == pytest.approx(wd, rel=2e-3)
+    peaks = [np.max(u[a:b]) for a, b in zip(up[:-1], up[1:])]
+    delta = np.log(peaks[0] / peaks[-1]) / (len(peaks) - 1)
+    zeta_meas = delta / math.sqrt(4 * math.pi ** 2 + delta ** 2)
+    assert zeta_meas == pytest.approx(zeta, rel=0.03)
+
+
+def test_free_tool_centre_of_mass_falls_at_w_over_total_mass():
+    M, m, W = 5.0, 0.5, 200.0
+    for tool in (PvardTool(W, 1e6, 300.0, mass_kg=M, cutter_mass_kg=m),
+                 RigidTool(W, mass_kg=M, cutter_mass_kg=m)):
+        T = 0.02
+        for _ in range(200):
+            tool.advance(0.0, T / 200)
+        # displacement of the drill-string mass from its start
+        y_M = tool.state()["mass_y_m"] + getattr(tool, "delta0", 0.0)
+        ycm = (M * y_M + m * tool.cutter_y_m) / (M + m)
+        assert ycm == pytest.approx(-0.5 * W / (M + m) * T ** 2, rel=2e-2)
+
+
+def test_static_equilibrium_rock_force_equals_w():
+    # cutter on a stiff linear "rock" spring, starting unloaded: it settles at F_rock = W
+    W, K, kr = 3.0e3, 2.0e6, 5.0e7
+    tool = PvardTool(W, K, 2.0e4, cutter_mass_kg=0.5, initial_deflection_m=0.0)
+    assert tool.mass_kg == pytest.approx(W / G_M_S2)
+    assert PvardTool(W, K, 1.0).deflection_m == pytest.approx(W / K, rel=1e-9)
+    dt, f = 1e-5, 0.0
+    for _ in range(60000):
+        f = kr * max(0.0, -tool.cutter_y_m)
+        tool.advance(f, dt)
+    assert f == pytest.approx(W, rel=1e-3)
+    assert tool.deflection_m == pytest.approx(W / K, rel=1e-3)
+
+
+def test_curve_spring_interpolates_and_stops():
+    s = CurveSpring([0, 1e-3, 2e-3], [0, 1000.0, 1500.0], stop_deflection_m=3e-3,
+                    stop_stiffness_N_m=1e8)
+    assert float(s(0.5e-3)) == pytest.approx(500.0)
+    assert float(s(2.5e-3)) == pytest.approx(1750.0)     # last slope continued
+    assert float(s(3.5e-3)) == pytest.approx(2000.0 + 1e8 * 0.5e-3)
+    assert float(s(-1e-3)) == 0.0
+    assert s.max_stiffness_N_m == 1e8
+    tool = PvardTool(1200.0, s, 100.0)
+    assert float(s(tool.deflection_m)) == pytest.approx(1200.0, rel=1e-9)
+
+
+@pytest.mark.parametrize("kwargs, match", [
+    (dict(deflection_m=[0, 1e-3], force_N=[1.0, 2.0]), r"start at \(0, 0\)"),
+    (dict(deflection_m=[0, 2e-3, 1e-3], force_N=[0, 1, 2]), "increase strictly"),
+    (dict(deflection_m=[0], force_N=[0]), "same length >= 2"),
+])
+def test_curve_spring_errors(kwargs, match):
+    with pytest.raises(DemError, match=match):
+        CurveSpring(**kwargs)
+
+
+def test_tool_errors():
+    with pytest.raises(DemError, match="spring must be"):
+        PvardTool(100.0, "stiff", 1.0)
+    with pytest.raises(DemError, match="wob_N"):
+        RigidTool(-1.0)
+    with pytest.raises(DemError, match="mass_kg must be > 0"):
+        RigidTool(0.0)
+    with pytest.raises(DemError, match="not finite"):
+        RigidTool(10.0).advance(float("nan"), 1e-3)
