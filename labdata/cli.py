@@ -61,15 +61,12 @@ manifest.json with the seed, effects, software versions and, per file, its
 SHA-256, metadata and ground truth. A seed gives byte-identical data files.
 """
 
-DEMO_EPILOG = """\
-Writes OUT/campaign (the virtual-lab sample campaign, seed 0), OUT/inventory.csv
-(one row per record: the campaign index) and OUT/inventory.json (the
-`bitrock inspect --json` document of OUT/campaign).
-"""
-
-
 def register(subparsers) -> None:
-    """Add ``inspect``, ``synth`` and ``demo`` to the ``bitrock`` command line."""
+    """Add ``inspect`` and ``synth`` to the ``bitrock`` command line.
+
+    ``bitrock demo`` is registered by `reports.commands` (it adds the report step, and
+    nothing in labdata may import reports); it calls `run_demo` and `print_demo_summary`.
+    """
     raw = argparse.RawDescriptionHelpFormatter
     p = subparsers.add_parser(
         "inspect", help="list the records of a lab file or folder: kind, metadata, QC",
@@ -112,17 +109,6 @@ def register(subparsers) -> None:
                         "the files do not depend on it)")
     p.add_argument("--quiet", action="store_true", help="no progress messages")
     p.set_defaults(func=_cmd_synth)
-
-    p = subparsers.add_parser(
-        "demo", help="generate and inspect the bundled sample campaign",
-        description="The main job on bundled sample data: generate the virtual-lab "
-                    "sample campaign (seed 0), inspect it and write an inventory.",
-        epilog=DEMO_EPILOG, formatter_class=raw)
-    p.add_argument("out", metavar="OUT", help="output folder")
-    p.add_argument("--size", choices=("thesis", "small"), default="thesis",
-                   help="campaign size (default thesis; small: a quick look)")
-    p.add_argument("--quiet", action="store_true", help="no progress messages")
-    p.set_defaults(func=_cmd_demo)
 
 
 # ----------------------------------------------------------------------------- inspect
@@ -447,8 +433,8 @@ def _inventory_table(campaign, doc):
     return pd.DataFrame(rows)
 
 
-def _cmd_demo(args) -> int:
-    result = run_demo(args.out, progress=not args.quiet, size=args.size)
+def print_demo_summary(result) -> None:
+    """Print what `run_demo` generated and inspected (stdout)."""
     doc, m = result["inspection"], result["manifest"]
     s = doc["summary"]
     kinds = ", ".join(f"{n} {k}" for k, n in s["by_kind"].items())
@@ -459,4 +445,3 @@ def _cmd_demo(args) -> int:
           f"{s['failures']} failure(s), QC: {s['qc_errors']} error(s), "
           f"{s['qc_warnings']} warning(s), manifest problems: {s['manifest_problems']}")
     print(f"inventory: {result['inventory_csv']}, {result['inventory_json']}")
-    return 0

@@ -301,5 +301,7 @@ def test_demo_writes_the_inventory(demo):
     assert doc["summary"]["records"] == len(manifest["files"])
     assert doc["summary"]["failures"] == 0 and doc["manifest"]["problems"] == []
     assert f"{len(manifest['files'])} records" in out and "inventory.csv" in out
-    assert [line.split("]")[0] for line in err.splitlines()] == [
-        "bitrock demo: [1/3", "bitrock demo: [2/3", "bitrock demo: [3/3"]
+    assert [line.split("]")[0] for line in err.splitlines()][:4] == [
+        "bitrock demo: [1/3", "bitrock demo: [2/3", "bitrock demo: [3/3",
+        "bitrock demo: report of the sample campaign ..."]
+    assert (folder / "report" / "report.html").is_file() and "report:" in out

@@ -1,0 +1,97 @@
+"""``bitrock report CAMPAIGN OUT [--config FILE]`` and ``bitrock demo OUT``: campaign reports."""
+from __future__ import annotations
+
+import argparse
+import sys
+
+__all__ = ["register"]
+
+EPILOG = """\
+Writes OUT/report.html (self-contained: open it in any browser, offline),
+OUT/tables/*.csv (every table, all rows, floats in one fixed format),
+OUT/figures/*.png and *.svg, and OUT/provenance.json (package versions,
+configuration, seeds, SHA-256 of every input file, command line, time, the
+status of each section and the SHA-256 of each table).
+
+Sections: inventory and QC (with the files that failed and why), damper,
+drill-off, cuttings, acoustic emission, DEM, validation loop, provenance. A
+section whose data or analysis is missing says "not available" and why; the
+gaps are listed at the top of the report and printed here.
+
+OUT may hold an earlier report (its files are replaced); another non-empty
+folder is refused. The configuration file is TOML; its keys are documented in
+reports.config (an unknown key is an error).
+"""
+
+
+DEMO_EPILOG = """\
+Writes OUT/campaign (the virtual-lab sample campaign, seed 0, with its
+manifest.json of ground truth), OUT/inventory.csv (one row per record: the
+campaign index), OUT/inventory.json (the `bitrock inspect --json` document of
+OUT/campaign) and OUT/report/ (report.html, tables/, figures/, provenance.json:
+see `bitrock report --help`).
+"""
+
+
+def register(subparsers) -> None:
+    p = subparsers.add_parser(
+        "report", help="write the full HTML report of a campaign folder",
+        description="Load a campaign folder, run every analysis its data allows and write "
+                    "a self-contained, reproducible report.",
+        epilog=EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("campaign", metavar="CAMPAIGN", help="campaign folder")
+    p.add_argument("out", metavar="OUT", help="output folder")
+    p.add_argument("--config", metavar="FILE", default=None,
+                   help="TOML configuration (see reports.config for the keys)")
+    p.add_argument("--no-progress", action="store_true", help="no progress bars")
+    p.set_defaults(func=_report)
+
+    p = subparsers.add_parser(
+        "demo", help="generate, inspect and report the bundled sample campaign",
+        description="The main job on bundled sample data: generate the virtual-lab "
+                    "sample campaign (seed 0), inspect it, write an inventory and the "
+                    "full report of the campaign.",
+        epilog=DEMO_EPILOG,
+        formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("out", metavar="OUT", help="output folder")
+    p.add_argument("--size", choices=("thesis", "small"), default="thesis",
+                   help="campaign size (default thesis; small: a quick look)")
+    p.add_argument("--quiet", action="store_true", help="no progress messages")
+    p.set_defaults(func=_demo)
+
+
+def _report(args) -> int:
+    from .report import build_report
+    res = build_report(args.campaign, args.out, args.config, progress=not args.no_progress,
+                       argv=["bitrock", *sys.argv[1:]] if sys.argv[1:2] == ["report"]
+                       else None)
+    _print_report(res)
+    return 0
+
+
+def _demo(args) -> int:
+    from pathlib import Path
+
+    from labdata.cli import print_demo_summary, run_demo
+
+    from .report import run_demo_report
+    result = run_demo(args.out, progress=not args.quiet, size=args.size)
+    print_demo_summary(result)
+    if not args.quiet:
+        print("bitrock demo: report of the sample campaign ...", file=sys.stderr)
+    res = run_demo_report(result["campaign_dir"], Path(args.out) / "report",
+                          progress=not args.quiet)
+    _print_report(res)
+    return 0
+
+
+def _print_report(res) -> None:
+    print(f"report: {res.html}")
+    print(f"tables: {len(res.tables)} in {res.out_dir / 'tables'}; figures: "
+          f"{len(res.figures)} in {res.out_dir / 'figures'}; provenance: {res.provenance}")
+    for s in res.sections:
+        print(f"  {s.key:<11} {s.status}")
+    if res.failures:
+        print(f"{len(res.failures)} file(s) failed to load (listed in the inventory section)")
+    for g in res.gaps:
+        print(f"not available: {g}")
