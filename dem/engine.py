@@ -300,6 +300,11 @@ class Simulation:
         e = self.energy()
         scale = (abs(e.initial_J) + abs(e.boundary_work_J) + abs(e.injected_J)
                  + abs(e.dissipated_J) + abs(e.bonds_broken_J))
+        # An absolute floor: a stress-free assembly has only round-off energy, and a relative
+        # test alone would call it unstable. 1e-9 of the energy of every particle moving its
+        # own radius per step is far below any blow-up (which the per-step check catches).
+        st = self.state
+        scale += 1e-9 * float(np.sum(st.mass_kg * (st.r_m / self.dt_s) ** 2))
         r = e.residual_J
         if not (abs(r) <= self.max_residual_fraction * scale):
             raise DemError(

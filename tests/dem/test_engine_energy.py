@@ -74,3 +74,16 @@ def test_energy_balance_cutting():
     assert br["y_m"].median() > H - doc - 6 * R
     assert e.bonds_broken_J == pytest.approx(br["energy_J"].sum(), rel=1e-9)
     assert sim.walls.work_J[3] > 0
+
+
+def test_stress_free_bonded_lattice_is_not_called_unstable():
+    # Only round-off energy exists here; the balance check must not divide noise by noise.
+    import dem
+    st = dem.State.hex_lattice(12, 8, 0.5e-3)
+    dem.bond_touching(st, dem.BondParams())
+    sim = dem.Simulation(st, contact=dem.ContactParams(), walls=dem.Walls(),
+                         damping=dem.DampingParams(0.0))
+    sim.run(2 * sim.CHECK_EVERY + 10)
+    e = sim.energy()
+    assert sim.n_bonds_broken == 0
+    assert abs(e.kinetic_J) < 1e-15 and abs(e.residual_J) < 1e-15
