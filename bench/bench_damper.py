@@ -22,7 +22,6 @@ from damper.analysis import analyze_record  # noqa: E402
 from labdata.virtuallab.actuator import LinearElement, Rig, simulate_actuator_test  # noqa: E402
 
 TARGET_PER_S = 100.0
-QUIET_REF_S = 1e-4  # np.cos of 20,000 float64 on an unloaded x86-64 core (assumption)
 SAMPLES = 20_000
 
 
@@ -58,21 +57,13 @@ def main(argv=None):
     n = len(recs[0].data)
     full = run(recs)
     bare = run(recs, diagnostics=False)
-    import timeit
-    ref = timeit.timeit(lambda: np.cos(np.arange(20_000.0)), number=200) / 200
     load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
-    print(f"records: {len(recs)} x {n} samples, one core; machine load average {load:.1f}, "
-          f"np.cos on 20,000 values {ref * 1e3:.3f} ms (a quiet modern core: ~0.1 ms)")
+    print(f"records: {len(recs)} x {n} samples, one core; machine load average {load:.1f} "
+          "(a loaded machine measures lower)")
     print(f"full analysis (4 estimators + diagnostics): {full:8.1f} records/s "
           f"({full / TARGET_PER_S:.2f} x target {TARGET_PER_S:g}/s)")
     print(f"estimators only (no diagnostics):           {bare:8.1f} records/s "
           f"({bare / TARGET_PER_S:.2f} x target)")
-    # A shared machine slows every numpy kernel alike; express the cost in units of the
-    # reference kernel so that runs on loaded and quiet machines can be compared.
-    units = 1.0 / (full * ref)
-    print(f"cost per record: {units:.0f} x the np.cos reference; on a core where that "
-          f"reference takes {QUIET_REF_S * 1e3:.1f} ms this is about "
-          f"{1.0 / (units * QUIET_REF_S):.0f} records/s (an estimate, not a measurement)")
 
 
 if __name__ == "__main__":

@@ -32,6 +32,7 @@ Choices, and why:
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from functools import lru_cache
 
 import numpy as np
 from scipy import signal
@@ -44,8 +45,8 @@ from .lsq import batched_lstsq, lstsq
 
 __all__ = ["Conditioned", "condition", "estimate_frequency", "velocity_from_displacement",
            "acceleration_from_displacement", "lowpass_sos", "check_clipping",
-           "correct_channel_skew", "cycle_samples", "zero_phase_filter", "MIN_CYCLES",
-           "FREQUENCY_TOLERANCE"]
+           "correct_channel_skew", "cycle_samples", "zero_phase_filter", "sos_response",
+           "MIN_CYCLES", "FREQUENCY_TOLERANCE"]
 
 MIN_CYCLES = 5
 FREQUENCY_TOLERANCE = 0.02  # relative disagreement allowed between data and metadata
@@ -134,9 +135,8 @@ class Conditioned:
 
     def filter_gain(self, frequency_hz):
         """Gain of the forward-backward filter (``|H|^2``) at ``frequency_hz`` [Hz]."""
-        _, h = signal.sosfreqz(self.sos, worN=np.atleast_1d(frequency_hz),
-                               fs=self.filter_rate_hz or self.sample_rate_hz)
-        return np.abs(h) ** 2
+        return np.abs(sos_response(self.sos, frequency_hz,
+                                   self.filter_rate_hz or self.sample_rate_hz)) ** 2
 
     def filtered_regressors(self, funcs):
         """Nonlinear regressors ``g(x, xdot)`` band-limited exactly like the force.
@@ -217,14 +217,106 @@ def lowpass_sos(frequency_hz, sample_rate_hz, order=4):
         ``(0, min(5 f0, 0.45 fs))``. [Hz]
     """
     hi = min(5.0 * frequency_hz, 0.45 * sample_rate_hz)
-    return signal.butter(order, hi, btype="lowpass", fs=sample_rate_hz, output="sos"), (0.0, hi)
+    return _butter_lowpass(int(order), float(hi), float(sample_rate_hz)).copy(), (0.0, hi)
+
+
+@lru_cache(maxsize=256)
+def _butter_lowpass(order, cutoff_hz, sample_rate_hz):
+    """``scipy.signal.butter(order, cutoff_hz, fs=sample_rate_hz, output="sos")``, bit for bit.
+
+    ``zpk2sos`` spends most of the design's time on general pole-zero pairing; a Butterworth
+    low-pass of even order has all zeros at z = -1 and conjugate pole pairs only, so the
+    sections are written directly with scipy's pairing (conjugates averaged as
+    ``_cplxreal`` does, the pair nearest the unit circle last, the gain in the first).
+    """
+    z, p, k = signal.butter(order, cutoff_hz, btype="lowpass", fs=sample_rate_hz,
+                            output="zpk")
+    pos, neg = p[p.imag > 0], p[p.imag < 0]
+    if order % 2 or not np.all(z == -1) or len(pos) != order // 2 or len(neg) != order // 2:
+        sos = signal.zpk2sos(z, p, k)
+        sos.setflags(write=False)
+        return sos
+    pos = pos[np.lexsort([np.abs(pos.imag), pos.real])]
+    neg = neg[np.lexsort([np.abs(neg.imag), neg.real])]
+    pc = (pos + neg.conj()) / 2
+    pc = pc[np.argsort(np.abs(1 - np.abs(pc)), kind="stable")[::-1]]
+    sos = np.empty((order // 2, 6))
+    sos[:, :3] = (1.0, 2.0, 1.0)
+    sos[:, 3] = 1.0
+    sos[:, 4] = -pc.real - pc.real
+    sos[:, 5] = pc.real * pc.real + pc.imag * pc.imag
+    sos[0, :3] = sos[0, :3] * float(np.real(k))
+    sos.setflags(write=False)
+    return sos
+
+
+@lru_cache(maxsize=64)
+def _hann(n):
+    w = np.hanning(n)
+    w.setflags(write=False)
+    return w
+
+
+def sos_response(sos, frequency_hz, sample_rate_hz):
+    """Complex response of second-order sections at the given frequencies.
+
+    ``scipy.signal.sosfreqz(sos, worN=frequency_hz, fs=sample_rate_hz)[1]`` with the same
+    arithmetic (Horner in ``exp(-i w)`` per section), without its per-call validation,
+    which costs more than the evaluation at a handful of frequencies.
+
+    Parameters
+    ----------
+    sos : ndarray, shape (n, 6)
+        Second-order sections.
+    frequency_hz : float or array
+        Frequencies. [Hz]
+    sample_rate_hz : float
+        Sample rate. [Hz]
+
+    Returns
+    -------
+    ndarray of complex
+    """
+    w = 2 * np.pi * np.atleast_1d(np.asarray(frequency_hz, float)) / sample_rate_hz
+    zm1 = np.exp(-1j * w)
+    h = 1.0
+    for row in np.asarray(sos, float):
+        num = np.full_like(zm1, row[2])
+        den = np.full_like(zm1, row[5])
+        for i in (1, 0):
+            num = row[i] + num * zm1
+            den = row[3 + i] + den * zm1
+        h = h * (num / den)
+    return h
 
 
 def zero_phase_filter(sos, data, sample_rate_hz, frequency_hz):
     """Forward-backward SOS filtering along axis 0, padded by half a drive cycle (odd
     extension: value and slope continuous at the ends)."""
     pad = min(int(0.5 * sample_rate_hz / frequency_hz), data.shape[0] - 1)
-    return signal.sosfiltfilt(sos, data, axis=0, padtype="odd", padlen=pad)
+    sos = np.asarray(sos, float)
+    data = np.asarray(data, float)
+    if sos.ndim != 2 or sos.shape[1] != 6 or data.ndim not in (1, 2) or pad < 1:
+        return signal.sosfiltfilt(sos, data, axis=0, padtype="odd", padlen=pad)
+    # scipy.signal.sosfiltfilt(sos, data, axis=0, padtype="odd", padlen=pad), step by step,
+    # with the filter's initial state cached per design (``sosfilt_zi`` solves a linear
+    # system on every call) and the channels laid out along the last axis, as sosfilt
+    # wants them: the same arithmetic, without the per-call set-up.
+    x = data.T  # (channels, samples) or (samples,)
+    ext = np.concatenate((2 * x[..., :1] - x[..., pad:0:-1], x,
+                          2 * x[..., -1:] - x[..., -2:-(pad + 2):-1]), axis=-1)
+    zi = _sosfilt_zi(sos.tobytes(), sos.shape[0])
+    zi = zi.reshape((sos.shape[0],) + (1,) * (x.ndim - 1) + (2,))
+    y, _ = signal.sosfilt(sos, ext, axis=-1, zi=zi * ext[..., :1])
+    y, _ = signal.sosfilt(sos, y[..., ::-1], axis=-1, zi=zi * y[..., -1:])
+    return y[..., ::-1][..., pad:-pad].T
+
+
+@lru_cache(maxsize=256)
+def _sosfilt_zi(sos_bytes, n_sections):
+    zi = signal.sosfilt_zi(np.frombuffer(sos_bytes, float).reshape(n_sections, 6))
+    zi.setflags(write=False)
+    return zi
 
 
 def velocity_from_displacement(x_mm, sample_rate_hz, frequency_hz):
@@ -324,7 +416,7 @@ def estimate_frequency(time_s, x, f_min_hz=0.5):
     slope = float(np.dot(tc, x) / np.dot(tc, tc))  # tc is centred: closed-form line fit
     xd = x - x.mean() - slope * tc
     nfft = next_fast_len(2 * n)
-    win = np.hanning(n)
+    win = _hann(n)
     spec = np.abs(rfft(xd * win, nfft))
     freqs = np.arange(len(spec)) / (nfft * dt)
     spec[freqs < f_min_hz] = 0.0
@@ -639,8 +731,8 @@ def condition(time_s, displacement_mm, force_kN, *, frequency_hz=None, velocity_
     # non-integer length carries a fraction of the sinusoid)
     labels = np.repeat(np.arange(len(bounds)), bounds[:, 1] - bounds[:, 0])
     cth, sth = np.cos(omega * tc[kept]), np.sin(omega * tc[kept])
-    const = [batched_lstsq((np.ones_like(cth), cth, sth), ch[kept], labels, len(bounds))[:, 0]
-             for ch in (xf, ff)]
+    const = [c[:, 0] for c in batched_lstsq((np.ones_like(cth), cth, sth),
+                                            (xf[kept], ff[kept]), labels, len(bounds))]
     mean_x = float(trend_kept[:, 0].mean() + const[0].mean())
     mean_f = float(trend_kept[:, 1].mean() + const[1].mean())
     steps.append(f"{len(bounds)} whole steady-state cycles kept (dropped: "

@@ -40,6 +40,7 @@ import pandas as pd
 
 from .conditioning import Conditioned
 from .lsq import lstsq
+from .ols import cluster_ols
 
 __all__ = ["Diagnostic", "force_distortion", "restoring_force", "coulomb_friction",
            "amplitude_shortfall", "channel_skew", "fixture_inertia", "agreement",
@@ -156,6 +157,42 @@ def force_distortion(cond: Conditioned, harmonics=5) -> Diagnostic:
                        "harmonic_amplitudes_kN": [float(a) for a in amps[:, 0]]})
 
 
+class _TermTable(dict):
+    """A dict whose lazy entries (the statsmodels results) are built on first read."""
+
+    def set_lazy(self, key, source, attribute):
+        super().__setitem__(key, _LazyEntry(source, attribute))
+
+    def __getitem__(self, key):
+        v = super().__getitem__(key)
+        if isinstance(v, _LazyEntry):
+            v = v.make()
+            super().__setitem__(key, v)
+        return v
+
+    def get(self, key, default=None):
+        return self[key] if key in self else default
+
+    def items(self):
+        return [(k, self[k]) for k in self]
+
+    def values(self):
+        return [self[k] for k in self]
+
+    def copy(self):
+        return dict(self.items())
+
+
+class _LazyEntry:
+    __slots__ = ("source", "attribute")
+
+    def __init__(self, source, attribute):
+        self.source, self.attribute = source, attribute
+
+    def make(self):
+        return getattr(self.source, self.attribute)
+
+
 _RFS_TERMS = ("x2", "x3", "sign_v")
 _RFS_LABEL = {"x2": "x^2 (asymmetric stiffness)", "x3": "x^3 (stiffness changing with "
               "amplitude)", "sign_v": "sign(xdot) (Coulomb friction)"}
@@ -184,15 +221,17 @@ def restoring_force(cond: Conditioned) -> tuple[Diagnostic, dict]:
     through the same zero-phase low-pass as the force, so their coefficients are not biased
     by the filter.
     """
-    import statsmodels.api as sm
     x, v = cond.displacement_mm, cond.velocity_mm_s
     xa = cond.amplitude_mm
-    filt = cond.filtered_regressors((lambda x, v: (x / xa) ** 2, lambda x, v: (x / xa) ** 3,
-                                     lambda x, v: np.sign(v)))
+
+    def cube(x, v):
+        u = x / xa
+        return u * u * u  # (not u**3: pow() is ten times slower than two products)
+
+    filt = cond.filtered_regressors((lambda x, v: (x / xa) ** 2, cube, lambda x, v: np.sign(v)))
     idx, labels = _kept(cond)
     design = np.column_stack([np.ones(len(idx)), x[idx], v[idx], filt[idx]])
-    res = sm.OLS(cond.force_kN[idx], design).fit(method="qr", cov_type="cluster",
-                                                 cov_kwds={"groups": labels}, use_t=True)
+    res = cluster_ols(cond.force_kN[idx], design, labels)  # = statsmodels, see damper.ols
     f_amp = float(np.hypot(res.params[1] * xa, res.params[2] * cond.omega * xa))
     terms = {}
     significant = []
@@ -228,7 +267,8 @@ def restoring_force(cond: Conditioned) -> tuple[Diagnostic, dict]:
                    "%)")
     diag = Diagnostic("restoring_force", float(value), "pct", bool(significant), verdict,
                       {f"{t}_{k}": v for t, d in terms.items() for k, v in d.items()})
-    terms["results"] = res
+    terms = _TermTable(terms)
+    terms.set_lazy("results", res, "statsmodels")
     return diag, terms
 
 
@@ -445,7 +485,7 @@ def record_diagnostics(cond: Conditioned, estimates: dict, *, commanded_amplitud
     rfs, terms = restoring_force(cond)
     out["restoring_force"] = rfs
     if "energy" in estimates:
-        energy = float(np.mean(estimates["energy"].per_cycle["energy_J"]))
+        energy = float(np.mean(estimates["energy"].cycle_values("energy_J")))
     else:
         energy = np.pi * h.damping_Ns_mm * 1e-3 * cond.omega * cond.amplitude_mm**2
     out["coulomb_friction"] = coulomb_friction(cond, terms, energy)

@@ -47,6 +47,7 @@ from scipy import stats
 
 from .conditioning import Conditioned
 from .lsq import batched_lstsq
+from .ols import cluster_ols
 
 __all__ = ["Estimate", "slope_method", "energy_ellipse", "harmonic_method",
            "joint_least_squares", "estimate_all", "cycle_interval", "METHODS", "CONFIDENCE"]
@@ -69,13 +70,14 @@ class Estimate:
     stiffness_ci_kN_mm, damping_ci_Ns_mm : tuple of float
         95 % confidence intervals. [kN/mm], [N s/mm]
     per_cycle : pandas.DataFrame
-        ``cycle, stiffness_kN_mm, damping_Ns_mm`` (+ method extras).
+        ``cycle, stiffness_kN_mm, damping_Ns_mm`` (+ method extras); built on first access
+        (`cycle_values` reads one column without building it).
     interval : str
         How the intervals were made.
     extras : dict
         Method-specific values (e.g. ``loss_factor`` and its interval for ``harmonic``).
     results : object
-        statsmodels results (``joint_ls`` only).
+        statsmodels results (``joint_ls`` only); built on first access, from the same fit.
     """
 
     method: str
@@ -108,6 +110,63 @@ class Estimate:
                "interval": self.interval}
         out.update({k: v for k, v in self.extras.items() if np.isscalar(v) or v is None})
         return out
+
+    def cycle_values(self, column) -> np.ndarray:
+        """One per-cycle column as an array, without building the ``per_cycle`` table."""
+        cols = self.__dict__.get("_per_cycle_columns")
+        if cols is not None:
+            return np.asarray(cols[column])
+        return self.per_cycle[column].to_numpy()
+
+
+# The per-cycle table and the statsmodels results are built on first access: most callers
+# (batch analysis, the CLI's record rows) read neither, and building them costs more than
+# the estimators themselves. Either may be given as a ready object or as a `_Lazy` recipe.
+class _Lazy:
+    """``source.<attribute>``, read when first needed (picklable: no closures)."""
+
+    __slots__ = ("source", "attribute")
+
+    def __init__(self, source, attribute):
+        self.source, self.attribute = source, attribute
+
+    def make(self):
+        return getattr(self.source, self.attribute)
+
+
+def _lazy_property(name, doc):
+    key = "_" + name
+
+    def get(self):
+        v = self.__dict__.get(key)
+        if isinstance(v, _Lazy):
+            v = v.make()
+            self.__dict__[key] = v
+        return v
+
+    def put(self, value):
+        self.__dict__[key] = value
+        if name == "per_cycle":
+            self.__dict__["_per_cycle_columns"] = (value.columns_dict
+                                                   if isinstance(value, _FrameRecipe) else None)
+
+    return property(get, put, doc=doc)
+
+
+class _FrameRecipe(_Lazy):
+    """A per-cycle table kept as columns until someone needs the DataFrame."""
+
+    __slots__ = ("columns_dict",)
+
+    def __init__(self, columns):
+        self.columns_dict = columns
+
+    def make(self):
+        return pd.DataFrame(self.columns_dict)
+
+
+Estimate.per_cycle = _lazy_property("per_cycle", "Per-cycle table (pandas.DataFrame).")
+Estimate.results = _lazy_property("results", "statsmodels results (``joint_ls`` only).")
 
 
 @lru_cache(maxsize=512)
@@ -174,7 +233,7 @@ class _Cycles:
     def frame(self, **columns):
         cols = {"cycle": np.arange(self.n), "t_start_s": self.cond.time_s[self.cond.cycles[:, 0]]}
         cols.update(columns)
-        return pd.DataFrame(cols)
+        return _FrameRecipe(cols)
 
 
 def _per_cycle_estimate(method, cyc, k, c, interval_note, extras=None, **more):
@@ -298,8 +357,7 @@ def harmonic_method(cond: Conditioned, _cyc=None) -> Estimate:
     """
     cyc = _cycles(cond, _cyc)
     cols = (np.ones_like(cyc.theta), cyc.cos, cyc.sin)
-    cx = batched_lstsq(cols, cyc.x, cyc.labels, cyc.n)
-    cf = batched_lstsq(cols, cyc.f, cyc.labels, cyc.n)
+    cx, cf = batched_lstsq(cols, (cyc.x, cyc.f), cyc.labels, cyc.n)
     x1 = cx[:, 1] - 1j * cx[:, 2]
     f1 = cf[:, 1] - 1j * cf[:, 2]
     kstar = f1 / x1
@@ -350,7 +408,6 @@ def joint_least_squares(cond: Conditioned, extra_terms=(), cov_type="cluster", h
         ``results`` is the statsmodels results object (``summary()`` renders a table);
         ``per_cycle`` holds the same fit made cycle by cycle.
     """
-    import statsmodels.api as sm
     cyc = _cycles(cond, _cyc)
     names = ["F0_kN", "K_kN_mm", "C_kNs_mm"]
     cols = [np.ones_like(cyc.x), cyc.x, cyc.v]
@@ -368,19 +425,23 @@ def joint_least_squares(cond: Conditioned, extra_terms=(), cov_type="cluster", h
         cols.append(cond.acceleration_mm_s2[cyc.idx] if term == "acc"
                     else filt[:, nonlin.index(term)])
     design = np.column_stack(cols)
-    model = sm.OLS(cyc.f, design)
     if cov_type == "cluster":
-        res = model.fit(method="qr", cov_type="cluster", cov_kwds={"groups": cyc.labels},
-                        use_t=True)
+        # numpy path (same numbers as statsmodels, see damper.ols); the statsmodels results
+        # object is built only when `Estimate.results` is read
+        res = cluster_ols(cyc.f, design, cyc.labels)
+        sm_results = _Lazy(res, "statsmodels")
         note = "cluster-robust (by cycle) t interval, cycles-1 df"
     elif cov_type.upper() == "HAC":
+        import statsmodels.api as sm
         lags = hac_lags or int(2 * cond.sample_rate_hz / cond.frequency_hz)
-        res = model.fit(method="qr", cov_type="HAC", cov_kwds={"maxlags": lags}, use_t=True)
+        res = sm.OLS(cyc.f, design).fit(method="qr", cov_type="HAC", cov_kwds={"maxlags": lags},
+                                        use_t=True)
+        sm_results = res
         note = f"HAC (Newey-West, {lags} lags) t interval"
     else:
         from labdata.errors import InputError
         raise InputError(f"cov_type: expected 'cluster' or 'HAC', got {cov_type!r}")
-    ci = res.conf_int(alpha=1 - CONFIDENCE)
+    ci = np.asarray(res.conf_int(alpha=1 - CONFIDENCE))
     per = batched_lstsq(cols[:3], cyc.f, cyc.labels, cyc.n)
     extras = {"df": float(res.df_resid_inference if getattr(res, "df_resid_inference", None)
                           else res.df_resid),
@@ -394,7 +455,7 @@ def joint_least_squares(cond: Conditioned, extra_terms=(), cov_type="cluster", h
                     float(res.params[2] * _KN_S_TO_N_S),
                     (float(ci[2, 0] * _KN_S_TO_N_S), float(ci[2, 1] * _KN_S_TO_N_S)),
                     cyc.frame(stiffness_kN_mm=per[:, 1], damping_Ns_mm=per[:, 2] * _KN_S_TO_N_S),
-                    note, extras, res)
+                    note, extras, sm_results)
 
 
 def _cycles(cond, cyc):

@@ -35,8 +35,9 @@ def batched_lstsq(columns, y, labels, n_groups):
     ----------
     columns : sequence of ndarray, each shape (n,)
         Regressors. [-]
-    y : ndarray, shape (n,)
-        Response. [-]
+    y : ndarray, shape (n,), or sequence of such arrays
+        Response, or several responses sharing the regressors (the per-group normal matrix
+        is then built and factorised once). [-]
     labels : ndarray of int, shape (n,)
         Group of each observation (0 .. n_groups-1). [-]
     n_groups : int
@@ -44,14 +45,18 @@ def batched_lstsq(columns, y, labels, n_groups):
 
     Returns
     -------
-    ndarray, shape (n_groups, k)
+    ndarray, shape (n_groups, k), or a list of them (one per response)
     """
+    several = not (isinstance(y, np.ndarray) and y.ndim == 1)
+    ys = list(y) if several else [y]
     k = len(columns)
     g = np.empty((n_groups, k, k))
-    r = np.empty((n_groups, k))
+    r = np.empty((n_groups, k, len(ys)))
     for i in range(k):
-        r[:, i] = np.bincount(labels, columns[i] * y, minlength=n_groups)
+        for m, yy in enumerate(ys):
+            r[:, i, m] = np.bincount(labels, columns[i] * yy, minlength=n_groups)
         for j in range(i, k):
             g[:, i, j] = g[:, j, i] = np.bincount(labels, columns[i] * columns[j],
                                                   minlength=n_groups)
-    return np.linalg.solve(g, r[..., None])[..., 0]
+    coef = np.linalg.solve(g, r)
+    return [coef[..., m] for m in range(len(ys))] if several else coef[..., 0]
