@@ -43,6 +43,7 @@ from .conditioning import (band_energy_fraction, condition_stack, detrend_linear
 from .events import associate, event_rate, sliding_event_rate
 from .features import REFERENCE_V, hit_features
 from .hits import threshold_hits
+from .kernels import flat_top_rows
 from .stack import stack_stream
 
 __all__ = ["AEConfig", "AERunResult", "analyse_run", "clipped_records", "summary_table",
@@ -187,6 +188,13 @@ def clipped_records(raw, full_scale_v=None, run_length=3):
     numpy.ndarray of bool
         Per record.
     """
+    if full_scale_v is not None and np.isnan(full_scale_v):
+        return np.zeros(np.shape(raw)[0], bool)      # no rail: nothing reaches it
+    if run_length >= 1:
+        # one pass per record, no |raw| copy of the whole run
+        return flat_top_rows(np.ascontiguousarray(raw, dtype=np.float64),
+                             np.nan if full_scale_v is None else float(full_scale_v),
+                             int(run_length))
     a = np.abs(np.asarray(raw, dtype=float))
     # 1e-3 below the rail: an ADC code or two under full scale still counts
     top = a.max(axis=1) if full_scale_v is None else np.full(a.shape[0],

@@ -26,7 +26,7 @@ from obspy import Stream
 
 from labdata.errors import InputError
 
-from .kernels import sos_zerophase_rows
+from .kernels import remove_line_rows, sos_zerophase_rows
 from .stack import TraceStack
 
 __all__ = ["detrend_linear", "bandpass_sos", "condition_stack", "condition_stream", "noise_floor",
@@ -77,6 +77,9 @@ def detrend_linear(data):
     m = x.shape[-1]
     t = np.arange(m, dtype=np.float64) - (m - 1) / 2.0
     beta = (x @ t) / float(t @ t)
+    if x.ndim == 2 and x.flags.c_contiguous:
+        # the same expression in one pass, without three temporaries of the whole run
+        return remove_line_rows(x, x.mean(axis=-1), beta, t)
     return x - x.mean(axis=-1, keepdims=True) - beta[..., None] * t
 
 
@@ -150,12 +153,15 @@ def condition_stack(stack: TraceStack, gain_db, band_hz=DEFAULT_BAND_HZ, corners
     x = stack.data
     if detrend:
         x = detrend_linear(x)
+    scale = 1.0 / gain_factor(gain_db)
     if band_hz is not None:
+        # the gain is divided out as the filtered samples are written (same product)
         x = sos_zerophase_rows(bandpass_sos(band_hz[0], band_hz[1], stack.sampling_rate_hz,
-                                            corners), x)
-    if x is stack.data:
-        x = x.copy()
-    x *= 1.0 / gain_factor(gain_db)
+                                            corners), x, scale=scale)
+    else:
+        if x is stack.data:
+            x = x.copy()
+        x *= scale
     return stack.with_data(x)
 
 

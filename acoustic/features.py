@@ -37,6 +37,12 @@ noise and the narrower detection band picks better (on virtual-lab runs at
 The thesis measured energy as the integral of the squared waveform over the
 whole record, which adds the noise of every empty sample; the hit window and
 the noise subtraction remove that bias (tested).
+
+All hits are measured at once: the windows are found with array operations and
+the per-hit work runs in the numba kernels of `acoustic.kernels`, the FFTs are
+batched over hits that share a transform length. The numbers are those of the
+one-hit-at-a-time formulas above to the last bit (tested against
+``tests/acoustic/acoustic_reference.hit_features_py``).
 """
 from __future__ import annotations
 
@@ -44,7 +50,8 @@ import numpy as np
 import pandas as pd
 import scipy.fft
 
-from .picking import aic_pick
+from .kernels import (aic_terms, gather_windows, row_sums, segment_argmin,
+                      window_abs_max, window_sums)
 
 __all__ = ["hit_features", "FEATURE_COLUMNS", "REFERENCE_V"]
 
@@ -55,11 +62,10 @@ FEATURE_COLUMNS = ("arrival_ns", "arrival_s", "amplitude_V", "amplitude_dB", "du
                    "ra_s_per_V", "average_frequency_Hz", "peak_frequency_Hz")
 
 
-def _analytic(x):
-    """Analytic signal (as `scipy.signal.hilbert`) on a fast FFT length."""
-    n = x.size
-    nf = scipy.fft.next_fast_len(n)
-    spec = scipy.fft.fft(x, nf)
+def _analytic_rows(x, nf=None):
+    """Analytic signal of each row of ``x``, zero-padded to ``nf`` (default: row length)."""
+    nf = x.shape[-1] if nf is None else nf
+    spec = scipy.fft.fft(x, nf, axis=-1)
     h = np.zeros(nf)
     h[0] = 1.0
     if nf % 2 == 0:
@@ -67,7 +73,7 @@ def _analytic(x):
         h[1:nf // 2] = 2.0
     else:
         h[1:(nf + 1) // 2] = 2.0
-    return scipy.fft.ifft(spec * h)[:n]
+    return scipy.fft.ifft(spec * h, axis=-1)
 
 
 def hit_features(hits: pd.DataFrame, detect, measure, sampling_rate_hz, record_start_ns,
@@ -118,57 +124,72 @@ def hit_features(hits: pd.DataFrame, detect, measure, sampling_rate_hz, record_s
     pdt = int(round(pdt_s * fs))
     pre = int(round(pick_window_s * fs))
     margin = int(round(2e-6 * fs))
-    pick_src = detect if pick_on == "detect" else measure
+    detect = np.ascontiguousarray(detect, dtype=np.float64)
+    measure = np.ascontiguousarray(measure, dtype=np.float64)
     start_ns = np.asarray(record_start_ns, dtype=np.int64)
     sig = np.asarray(noise_rms_v, dtype=float)
     h = hits.sort_values(["row", "start"]).reset_index(drop=True)
     k = len(h)
     cols = {c: np.full(k, np.nan) for c in FEATURE_COLUMNS}
-    cols["arrival_ns"] = np.zeros(k, dtype=np.int64)
     cols["counts"] = h["counts"].to_numpy() if k else np.zeros(0, np.int64)
-    w_start = np.zeros(k, dtype=np.int64)
-    onset_idx = np.zeros(k, dtype=np.int64)
-    w_end = np.zeros(k, dtype=np.int64)
-    rows = h["row"].to_numpy()
-    st = h["start"].to_numpy()
-    en = h["end"].to_numpy()
-    pk = h["peak"].to_numpy()
-    split = h["split"].to_numpy() if "split" in h else np.zeros(k, bool)
-    for j in range(k):
-        r = rows[j]
-        same_prev = j > 0 and rows[j - 1] == r
-        same_next = j + 1 < k and rows[j + 1] == r
-        # A split hit sits on the previous hit's coda: that coda is the "noise" side of
-        # the AIC window, so the window may reach back to the previous peak.
-        if same_prev:
-            floor = max(lo, (pk[j - 1] if split[j] else en[j - 1]) + 1)
-        else:
-            floor = lo
-        e_floor = max(lo, en[j - 1] + 1) if same_prev else lo
-        ceil_ = min(hi, st[j + 1]) if same_next else hi
-        src_r = pick_src[r]
-        if pick_on == "auto":
-            a_m = np.max(np.abs(measure[r, st[j]:pk[j] + 1]))
-            src_r = detect[r] if a_m < switch_ratio * sig[r] else measure[r]
-        onset = aic_pick(src_r, max(floor, st[j] - pre), max(pk[j], st[j] + margin) + 1)
-        w0 = max(e_floor, onset - margin)
-        w1 = min(ceil_, en[j] + hdt + 1)
-        w_start[j], w_end[j], onset_idx[j] = w0, w1, onset
-        v = measure[r, w0:w1]
-        cols["arrival_ns"][j] = start_ns[r] + int(round(onset * sample_ns))
-        a = np.abs(measure[r, w0:min(w1, pk[j] + pdt + 1)])
-        amp = float(a.max()) if a.size else np.nan
-        cols["amplitude_V"][j] = amp
-        cols["energy_V2s"][j] = float(np.dot(v, v)) * dt - sig[r] ** 2 * v.size * dt
-        seg = measure[r, st[j]:en[j] + 1]
-        # Pad the Hilbert transform's window so its edge ripple stays outside the hit.
-        p0, p1 = max(0, st[j] - 128), min(m, en[j] + 129)
-        env = np.abs(_analytic(measure[r, p0:p1]))[st[j] - p0:en[j] + 1 - p0]
-        cols["marse_Vs"][j] = float(env.sum()) * dt
-        cols["signal_strength_Vs"][j] = float(np.abs(seg).sum()) * dt
-        nfft = scipy.fft.next_fast_len(max(v.size, 2), real=True)
-        spec = np.abs(scipy.fft.rfft(v, nfft))
-        cols["peak_frequency_Hz"][j] = float(np.argmax(spec[1:]) + 1) * fs / nfft
+    rows = h["row"].to_numpy().astype(np.int64) if k else np.zeros(0, np.int64)
+    st = h["start"].to_numpy().astype(np.int64) if k else np.zeros(0, np.int64)
+    en = h["end"].to_numpy().astype(np.int64) if k else np.zeros(0, np.int64)
+    pk = h["peak"].to_numpy().astype(np.int64) if k else np.zeros(0, np.int64)
+    split = h["split"].to_numpy().astype(bool) if "split" in h else np.zeros(k, bool)
+    # Neighbours in the same record bound each hit's windows.
+    same_prev = np.zeros(k, bool)
+    same_prev[1:] = rows[1:] == rows[:-1]
+    same_next = np.zeros(k, bool)
+    same_next[:-1] = same_prev[1:]
+    prev_pk, prev_en, next_st = np.roll(pk, 1), np.roll(en, 1), np.roll(st, -1)
+    # A split hit sits on the previous hit's coda: that coda is the "noise" side of the
+    # AIC window, so the window may reach back to the previous peak.
+    floor = np.where(same_prev, np.maximum(lo, np.where(split, prev_pk, prev_en) + 1), lo)
+    e_floor = np.where(same_prev, np.maximum(lo, prev_en + 1), lo)
+    ceil_ = np.where(same_next, np.minimum(hi, next_st), hi)
+    if pick_on == "auto":
+        a_m = window_abs_max(measure, rows, st, pk + 1)
+        use_det = a_m < switch_ratio * sig[rows]
+    else:
+        use_det = np.full(k, pick_on == "detect")
+    # AIC onset (`acoustic.picking.aic_pick`) of every hit at once.
+    i0 = np.maximum(0, np.maximum(floor, st - pre))
+    i1 = np.minimum(m, np.maximum(pk, st + margin) + 1)
+    pickable = i1 - i0 >= 8
+    lens = np.where(pickable, i1 - i0, 0)
+    offsets = np.zeros(k + 1, np.int64)
+    np.cumsum(lens, out=offsets[1:])
+    kk, mm, v1, v2, valid = aic_terms(detect, measure, use_det, rows, i0,
+                                      np.where(pickable, i1, i0), offsets)
+    tiny = np.finfo(float).tiny
+    # elementwise, so the same numbers as `aic_curve`; the ends (v = 1, k = 0) become inf
+    aic = kk * np.log(np.maximum(v1, tiny)) + mm * np.log(np.maximum(v2, tiny))
+    aic[~valid] = np.inf
+    onset_idx = np.where(pickable, i0 + segment_argmin(aic, offsets), i0)
+    w_start = np.maximum(e_floor, onset_idx - margin)
+    w_end = np.minimum(ceil_, en + hdt + 1)
+    cols["arrival_ns"] = start_ns[rows] + np.rint(onset_idx * sample_ns).astype(np.int64)
+    cols["amplitude_V"] = window_abs_max(measure, rows, w_start, np.minimum(w_end, pk + pdt + 1))
+    sq, ab = window_sums(measure, rows, w_start, w_end, st, en + 1)
+    w_len = np.maximum(0, np.minimum(w_end, m) - w_start)
+    cols["energy_V2s"] = sq * dt - sig[rows] ** 2 * w_len * dt
+    cols["signal_strength_Vs"] = ab * dt
+    # Hilbert envelope (padded so its edge ripple stays outside the hit) and spectrum,
+    # batched over hits that share an FFT length: the same transforms, row by row.
+    p0, p1 = np.maximum(0, st - 128), np.minimum(m, en + 129)
+    nf = np.array([scipy.fft.next_fast_len(int(v)) for v in p1 - p0], dtype=np.int64)
+    for size in np.unique(nf):
+        g = np.flatnonzero(nf == size)
+        env = np.abs(_analytic_rows(gather_windows(measure, rows[g], p0[g], p1[g], size)))
+        cols["marse_Vs"][g] = row_sums(env, st[g] - p0[g], en[g] + 1 - p0[g]) * dt
+    nfft = np.array([scipy.fft.next_fast_len(max(int(v), 2), real=True) for v in w_len],
+                    dtype=np.int64)
+    for size in np.unique(nfft):
+        g = np.flatnonzero(nfft == size)
+        spec = np.abs(scipy.fft.rfft(gather_windows(measure, rows[g], w_start[g],
+                                                    w_start[g] + w_len[g], size), axis=-1))
+        cols["peak_frequency_Hz"][g] = (np.argmax(spec[:, 1:], axis=1) + 1) * fs / size
     dur = (en - st) * dt
     rise = (pk - st) * dt
     cols["duration_s"] = dur

@@ -29,6 +29,8 @@ import numpy as np
 from labdata.errors import InputError
 from labdata.records import QCFlag
 
+from .kernels import row_checks
+
 __all__ = ["TraceStack", "stack_stream", "NOMINAL_SAMPLING_RATE_HZ"]
 
 NOMINAL_SAMPLING_RATE_HZ = 10e6
@@ -164,7 +166,7 @@ def stack_stream(stream, meta=None, *, sampling_rate_hz=None, source="<stream>")
         raise InputError(f"{source}: traces of different lengths {sorted(npts)} samples; a "
                          "run's triggered records must all have the same length")
     data = np.vstack([tr.data for tr in traces]).astype(np.float64, copy=False)
-    finite = np.isfinite(data).all(axis=1)
+    finite, constant = row_checks(np.ascontiguousarray(data))
     if not finite.all():
         i = int(np.flatnonzero(~finite)[0])
         raise InputError(f"{source}: trace {i} ({traces[i].id}) holds NaN or infinite samples")
@@ -179,10 +181,11 @@ def stack_stream(stream, meta=None, *, sampling_rate_hz=None, source="<stream>")
                             "record start times taken from stats.starttime (MiniSEED keeps "
                             "microseconds only); arrival times are good to 1 us at best"))
     for ch in st.channels:
-        rows = data[st.ids == ch]
-        if np.all(rows == rows[:, :1]):
+        sel = st.ids == ch
+        if np.all(constant[sel]):
+            first = data[np.flatnonzero(sel)[0], 0]
             st.qc.append(QCFlag("dead_channel", "error",
-                                f"channel {ch} is constant ({rows[0, 0]:g} V) in all "
-                                f"{len(rows)} records: sensor or cable dead; no hits taken "
-                                "from it", channel=ch, value=float(rows[0, 0])))
+                                f"channel {ch} is constant ({first:g} V) in all "
+                                f"{int(sel.sum())} records: sensor or cable dead; no hits taken "
+                                "from it", channel=ch, value=float(first)))
     return st

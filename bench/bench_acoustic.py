@@ -62,9 +62,28 @@ def main(argv=None):
     t = time.perf_counter()
     condition_stream(sub, 20.0)
     t_obspy = (time.perf_counter() - t) * n_tr / len(sub)
+    from acoustic.analysis import AEConfig
+    from acoustic.conditioning import condition_stack, noise_floor
+    from acoustic.features import hit_features
+    from acoustic.hits import threshold_hits
+    cfg = AEConfig()
+    fs = st.sampling_rate_hz
+    det = condition_stack(st.with_data(flat), 20.0, cfg.band_hz, detrend=False).data
+    mea = condition_stack(st.with_data(flat), 20.0, cfg.measure_band_hz, detrend=False).data
+    search = (1000, det.shape[1] - 1000)
+    thr = 6 * np.median(noise_floor(det, (1000, 4500)))
+    t = time.process_time()
+    hits = threshold_hits(det, thr, fs, search=search)
+    t_hits = time.process_time() - t
+    t = time.process_time()
+    hit_features(hits, det, mea, fs, st.start_ns, noise_floor(mea, (1000, 4500)),
+                 search=search, pick_window_s=cfg.pick_window_s)
+    t_feat = time.process_time() - t
     print(f"  detrend (stack):        {t_det:.3f} s")
     print(f"  band-pass (numba, 1x):  {t_filt:.3f} s   vs obspy per trace (est.): "
           f"{t_obspy:.3f} s  ({t_obspy / t_filt:.1f}x)")
+    print(f"  threshold hits (CPU):   {t_hits:.3f} s   ({len(hits)} hits)")
+    print(f"  hit features (CPU):     {t_feat:.3f} s")
 
 
 if __name__ == "__main__":

@@ -93,3 +93,98 @@ def threshold_hits_py(x, thr, lo, hi, hdt, pdt, hlt, nsta=0, nlta=0, on=4.0, off
         hits.append((state["start"], state["last"], state["peak"], state["counts"],
                      split_next, 1))
     return hits
+
+
+def analytic_py(x):
+    """Analytic signal of one window, zero-padded to a fast FFT length (one FFT pair)."""
+    import scipy.fft
+    n = x.size
+    nf = scipy.fft.next_fast_len(n)
+    spec = scipy.fft.fft(x, nf)
+    h = np.zeros(nf)
+    h[0] = 1.0
+    if nf % 2 == 0:
+        h[nf // 2] = 1.0
+        h[1:nf // 2] = 2.0
+    else:
+        h[1:(nf + 1) // 2] = 2.0
+    return scipy.fft.ifft(spec * h)[:n]
+
+
+def hit_features_py(hits, detect, measure, fs, record_start_ns, noise_rms_v, *, hdt_s=200e-6,
+                    pdt_s=50e-6, pick_window_s=200e-6, search=None, pick_on="auto",
+                    switch_ratio=12.0):
+    """`acoustic.features.hit_features` one hit at a time with numpy (the formulas of its
+    docstring written out); returns the same table."""
+    import scipy.fft
+    from acoustic.features import FEATURE_COLUMNS, REFERENCE_V
+    from acoustic.picking import aic_pick
+    dt, sample_ns = 1.0 / fs, 1e9 / fs
+    m = detect.shape[1]
+    lo, hi = (0, m) if search is None else (int(search[0]), int(search[1]))
+    hdt, pdt = int(round(hdt_s * fs)), int(round(pdt_s * fs))
+    pre, margin = int(round(pick_window_s * fs)), int(round(2e-6 * fs))
+    sig = np.asarray(noise_rms_v, dtype=float)
+    h = hits.sort_values(["row", "start"]).reset_index(drop=True)
+    k = len(h)
+    cols = {c: np.full(k, np.nan) for c in FEATURE_COLUMNS}
+    cols["arrival_ns"] = np.zeros(k, dtype=np.int64)
+    cols["counts"] = h["counts"].to_numpy() if k else np.zeros(0, np.int64)
+    extra = {c: np.zeros(k, dtype=np.int64) for c in ("onset_sample", "window_start",
+                                                       "window_end")}
+    rows, st, en, pk = (h[c].to_numpy() for c in ("row", "start", "end", "peak"))
+    split = h["split"].to_numpy()
+    for j in range(k):
+        r = rows[j]
+        prev = j > 0 and rows[j - 1] == r
+        nxt = j + 1 < k and rows[j + 1] == r
+        floor = max(lo, (pk[j - 1] if split[j] else en[j - 1]) + 1) if prev else lo
+        e_floor = max(lo, en[j - 1] + 1) if prev else lo
+        ceil_ = min(hi, st[j + 1]) if nxt else hi
+        src = detect[r] if pick_on == "detect" else measure[r]
+        if pick_on == "auto":
+            weak = np.max(np.abs(measure[r, st[j]:pk[j] + 1])) < switch_ratio * sig[r]
+            src = detect[r] if weak else measure[r]
+        onset = aic_pick(src, max(floor, st[j] - pre), max(pk[j], st[j] + margin) + 1)
+        w0, w1 = max(e_floor, onset - margin), min(ceil_, en[j] + hdt + 1)
+        extra["onset_sample"][j], extra["window_start"][j], extra["window_end"][j] = \
+            onset, w0, w1
+        v = measure[r, w0:w1]
+        cols["arrival_ns"][j] = record_start_ns[r] + int(round(onset * sample_ns))
+        a = np.abs(measure[r, w0:min(w1, pk[j] + pdt + 1)])
+        cols["amplitude_V"][j] = float(a.max()) if a.size else np.nan
+        cols["energy_V2s"][j] = float(np.dot(v, v)) * dt - sig[r] ** 2 * v.size * dt
+        p0, p1 = max(0, st[j] - 128), min(m, en[j] + 129)
+        env = np.abs(analytic_py(measure[r, p0:p1]))[st[j] - p0:en[j] + 1 - p0]
+        cols["marse_Vs"][j] = float(env.sum()) * dt
+        cols["signal_strength_Vs"][j] = float(np.abs(measure[r, st[j]:en[j] + 1]).sum()) * dt
+        nfft = scipy.fft.next_fast_len(max(v.size, 2), real=True)
+        spec = np.abs(scipy.fft.rfft(v, nfft))
+        cols["peak_frequency_Hz"][j] = float(np.argmax(spec[1:]) + 1) * fs / nfft
+    dur, rise = (en - st) * dt, (pk - st) * dt
+    cols["duration_s"], cols["rise_time_s"] = dur, rise
+    cols["arrival_s"] = cols["arrival_ns"] * 1e-9
+    with np.errstate(divide="ignore", invalid="ignore"):
+        cols["amplitude_dB"] = 20 * np.log10(cols["amplitude_V"] / REFERENCE_V)
+        cols["ra_s_per_V"] = rise / cols["amplitude_V"]
+        cols["average_frequency_Hz"] = np.where(dur > 0, cols["counts"] / dur, np.nan)
+    out = h.copy()
+    for c in FEATURE_COLUMNS:
+        out[c] = cols[c]
+    for c, v in extra.items():
+        out[c] = v
+    return out
+
+
+def clipped_records_py(raw, full_scale_v=None, run_length=3):
+    """Records with ``run_length`` consecutive samples at the rail, sample by sample."""
+    out = []
+    for row in np.asarray(raw, float):
+        a = [abs(float(v)) for v in row]
+        top = max(a) if full_scale_v is None else full_scale_v * 0.999
+        run = best = 0
+        for v in a:
+            run = run + 1 if top > 0 and v >= top * (1 - 1e-6) else 0
+            best = max(best, run)
+        out.append(best >= run_length)
+    return np.array(out, bool)
