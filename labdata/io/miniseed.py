@@ -6,11 +6,26 @@ record's first sample, 10 MHz, volts after the preamplifier. The side-car
 ``trigger_v``, ``sensor``, optionally ``pretrigger_samples`` and ``record_start_ns``
 (one integer per trace, ns since 1970: MiniSEED keeps only microseconds), optionally
 ``record_ids`` (the trace id of each ``record_start_ns`` entry), ``record_hit_index``
-(the hit number of each trace), ``run_start_ns`` and any extra keys (``run`` ...).
+(the hit number of each trace), ``run_start_ns``, ``adc_step_v`` and ``adc_float_dtype``
+(see below) and any extra keys (``run`` ...).
 With ``record_start_ns`` the traces come back in the side-car's order with its exact
 start times, and each trace gets ``stats.ae`` (``record_start_ns``, ``hit_index``,
 ``run_time_ns``, ``sample_offset``) as the virtual lab's traces have. The side-car is
 parsed with `json.loads` and validated; it is never evaluated.
+
+Digitised records are stored as ADC counts: when every sample of every trace is an
+integer multiple of one step ``q`` (the DAQ's LSB, taken from ``meta["adc_step_v"]`` or
+detected from the samples), `write_ae` writes int32 counts, STEIM2-compressed (about a
+quarter of float32), sets ``stats.calib = q`` and puts ``"adc_step_v": q`` [V] and the
+traces' float dtype (``"adc_float_dtype"``) in the side-car. MiniSEED has no field for
+``calib`` (readers return 1.0), and obspy never applies it, so `read_ae` scales the
+integer traces itself: ``volts = counts x q`` in float64, cast to ``adc_float_dtype``
+(float64 when absent), with ``stats.calib`` then 1.0. The writer keeps counts only
+when that product reproduces every written sample bit for bit (a ``-0.0`` does not),
+so the round trip is exact; other records are written as float as before. Traces that
+are float in the file are never scaled. Each STEIM2 trace is one MiniSEED record (of
+its own length): split records of traces that overlap in time, as pre-trigger samples
+do, could not be joined back unambiguously.
 
 Any waveform format obspy reads is accepted -- except PICKLE: unpickling a user file
 can run arbitrary code, so a ``format="PICKLE"`` request and a file that obspy's
@@ -32,11 +47,22 @@ from ..errors import FormatError, InputError
 from ..jsonio import to_jsonable
 from .assemble import LOADER_VERSION, RECORD_TYPES, sha256_hex
 
-__all__ = ["read_ae", "write_ae", "detect_waveform_format", "sidecar_path", "REFUSED_FORMATS",
-           "SIDECAR_TYPES"]
+__all__ = ["read_ae", "write_ae", "adc_counts", "detect_adc_step", "detect_waveform_format",
+           "sidecar_path", "REFUSED_FORMATS", "SIDECAR_TYPES"]
 
 REFUSED_FORMATS = frozenset({"PICKLE"})
 MSEED_RECORD_QUANTUM = 128  # smallest MiniSEED record length [bytes]
+# STEIM2 stores first differences in at most 30 bits: counts within +-(2^28 - 1) keep
+# every difference encodable.
+MAX_ADC_COUNT = 2 ** 28 - 1
+ADC_FLOAT_DTYPES = ("float32", "float64")
+# libmseed's greedy STEIM2 packing takes ~1.2x the per-difference bound of
+# `_steim2_bytes` (measured on virtual-lab records: 1.12-1.22).
+_STEIM2_PACKING = 1.25
+MAX_RECORD_LENGTH = 1 << 20  # longest MiniSEED record obspy writes [bytes]
+# GSE2 stores calib with three significant digits ("%10.2e"): a side-car step within
+# that precision agrees with it.
+CALIB_REL_TOL = 5e-3
 # side-car key -> (allowed Python types, description); bool is never a number here.
 SIDECAR_TYPES = {
     "gain_db": ((int, float), "preamplifier gain [dB]"),
@@ -47,6 +73,8 @@ SIDECAR_TYPES = {
     "run": ((str, int), "run identifier"),
     "run_start_ns": ((int,), "start of the run [ns since 1970]"),
     "record_hit_index": ((list,), "hit number of each trace"),
+    "adc_step_v": ((int, float), "ADC step of the integer-coded samples [V]"),
+    "adc_float_dtype": ((str,), "float dtype of the samples in volts"),
 }
 
 
@@ -120,6 +148,13 @@ def _validate_sidecar(obj, path, ntraces, joinable=False):
     if obj.get("trigger_v") is not None and obj["trigger_v"] <= 0:
         raise FormatError(path, f"side-car 'trigger_v' must be > 0 V, got {obj['trigger_v']}",
                           channel="trigger_v")
+    step = obj.get("adc_step_v")
+    if step is not None and not step > 0:
+        raise FormatError(path, f"side-car 'adc_step_v' (ADC step) must be > 0 V, got {step!r}",
+                          channel="adc_step_v")
+    if obj.get("adc_float_dtype") is not None and obj["adc_float_dtype"] not in ADC_FLOAT_DTYPES:
+        raise FormatError(path, f"side-car 'adc_float_dtype' must be one of {ADC_FLOAT_DTYPES}, "
+                          f"got {obj['adc_float_dtype']!r}", channel="adc_float_dtype")
     if obj.get("pretrigger_samples") is not None and obj["pretrigger_samples"] < 0:
         raise FormatError(path, "side-car 'pretrigger_samples' must be >= 0",
                           channel="pretrigger_samples")
@@ -235,6 +270,121 @@ def _join_split_records(st, expected, car):
     return Stream(out)
 
 
+def _counts_to_volts(st, step, dtype, car):
+    """Integer traces -> volts (``counts x step`` [V]), in place; float traces are kept.
+
+    ``stats.calib`` may be unset (1.0: MiniSEED cannot store it) or must equal the
+    side-car's step; the scaled traces get ``calib = 1.0``: their samples are volts.
+    """
+    for tr in st:
+        calib = float(tr.stats.calib)
+        if calib != 1.0 and not math.isclose(calib, step, rel_tol=CALIB_REL_TOL):
+            raise FormatError(car, f"side-car 'adc_step_v' = {step!r} V disagrees with "
+                              f"stats.calib = {calib!r} of trace {tr.id} in the waveform file",
+                              channel="adc_step_v")
+        if tr.data.dtype.kind in "iu":
+            tr.data = (tr.data.astype(np.float64) * step).astype(dtype)
+            tr.stats.calib = 1.0
+
+
+# STEIM2 packs first differences of b bits (two's complement) k to a 32-bit word:
+# b <= 4: 7, 5: 6, 6: 5, 8: 4, 10: 3, 15: 2, 30: 1; the words one difference of b
+# bits takes at best, by b (a difference m >= 0, or -m - 1 < 0, has b = bit_length + 1):
+_STEIM2_WORDS_BY_BITS = 1.0 / np.array([7] * 5 + [6, 5, 4, 4, 3, 3] + [2] * 5 + [1] * 48,
+                                       dtype=float)
+
+
+def _steim2_bytes(counts) -> float:
+    """Predicted STEIM2 size of one trace's counts [bytes], data frames only.
+
+    From the bit widths of the first differences; a frame is 64 bytes, one control
+    word and 15 data words, the first frame also holding the first and last sample.
+    """
+    d = np.diff(counts.astype(np.int64))
+    n_by_bits = np.bincount(np.frexp(np.where(d >= 0, d, ~d))[1] + 1, minlength=64)
+    return (n_by_bits @ _STEIM2_WORDS_BY_BITS[:len(n_by_bits)] * _STEIM2_PACKING + 3) * 64 / 15
+
+
+def adc_counts(st, step, sizes=None):
+    """int32 counts ``c`` with ``(c x step).astype(dtype)`` == every trace, bit for bit.
+
+    Parameters
+    ----------
+    st : obspy.Stream
+        Traces with float samples. [V]
+    step : float
+        Candidate ADC step. [V]
+    sizes : list, optional
+        Filled with each trace's predicted STEIM2 size (`_steim2_bytes`). [bytes]
+
+    Returns
+    -------
+    list of numpy.ndarray or None
+        One int32 array per trace; None when any sample is off the grid (or ``-0.0``,
+        non-finite, or beyond +-(2^28 - 1) counts), or when a trace is not float.
+    """
+    if not (isinstance(step, (int, float)) and not isinstance(step, bool)
+            and math.isfinite(step) and step > 0):
+        return None
+    out = []
+    for tr in st:
+        d = tr.data
+        if d.dtype not in (np.float32, np.float64) or not np.isfinite(d).all():
+            return None
+        c = np.rint(d.astype(np.float64) / step)
+        if c.size and np.abs(c).max() > MAX_ADC_COUNT:
+            return None
+        c = c.astype(np.int32)
+        # the reader's exact operation, compared bitwise so that a -0.0 is not lost
+        back = (c.astype(np.float64) * step).astype(d.dtype)
+        if not np.array_equal(back.view(f"u{d.itemsize}"), d.view(f"u{d.itemsize}")):
+            return None
+        out.append(c)
+        if sizes is not None:
+            sizes.append(_steim2_bytes(c))
+    return out
+
+
+def detect_adc_step(st):
+    """The ADC step of ``st``'s samples and their counts, or ``(None, None)``.
+
+    The candidates, from the first trace that is not all zeros, are its smallest
+    non-zero magnitude and its smallest gap between distinct values (as is, and as the
+    largest magnitude over its rounded count); the first that `adc_counts` accepts for
+    every trace wins.
+
+    Returns
+    -------
+    (float or None, list of numpy.ndarray or None)
+        Step [V] and the int32 counts of each trace.
+    """
+    for tr in st:
+        d = tr.data
+        if d.dtype.kind != "f" or not np.isfinite(d).all():
+            return None, None
+        u = np.unique(d.astype(np.float64))
+        if u.size < 2 and not (u.size == 1 and u[0] != 0):
+            continue  # an all-zero trace fits every grid
+        cands = []
+        nz = np.abs(u[u != 0])
+        if nz.size:
+            cands.append(float(nz.min()))
+        if u.size >= 2:
+            # a difference of two products k*q is q only to rounding: snap it to the
+            # largest magnitude, which is an exact product
+            gap = float(np.diff(u).min())
+            cands.append(gap)
+            top = float(max(abs(u[0]), abs(u[-1])))
+            if gap > 0 and top / gap <= MAX_ADC_COUNT:
+                cands.append(top / round(top / gap))
+        for q in cands:
+            counts = adc_counts(st, q)
+            if counts is not None:
+                return q, counts
+        return None, None
+    return None, None
+
+
 def read_ae(path, format: str | None = None, sidecar=None, qc: bool = True):
     """Read AE hits of one run as an `AEHits` record (obspy Stream + side-car metadata).
 
@@ -296,6 +446,9 @@ def read_ae(path, format: str | None = None, sidecar=None, qc: bool = True):
     if meta.get("record_start_ns"):
         st = _restore_order(st, meta["record_start_ns"], meta.get("record_ids"), car)
         _attach_ae_stats(st, meta)
+    if meta.get("adc_step_v") is not None:
+        _counts_to_volts(st, float(meta["adc_step_v"]),
+                         meta.get("adc_float_dtype") or "float64", car)
     prov = {"sha256": sha256_hex(raw), "format": fmt.lower(), "loader": LOADER_VERSION,
             "bytes": len(raw), "traces": len(st), "original_columns": sorted({t.id for t in st}),
             "sidecar": str(car) if car else None, "sidecar_sha256": car_sha}
@@ -320,6 +473,73 @@ def _record_length(st) -> int:
     return one if one >= need and one <= 1.25 * need else 4096
 
 
+def _writable(st, datas, calib=None):
+    """New traces with ``datas`` and the header fields a waveform file keeps.
+
+    A deep copy of the stream would copy every sample only to replace it; and a loaded
+    trace's ``stats.mseed`` (encoding, record length of the file it came from) must not
+    override what is written now, so only its quality flags are kept.
+    """
+    from obspy import Stream, Trace
+    from obspy.core.util import AttribDict
+    out = []
+    for tr, d in zip(st, datas):
+        s = tr.stats
+        hdr = {k: s[k] for k in ("network", "station", "location", "channel", "starttime",
+                                 "sampling_rate", "calib")}
+        if calib is not None:
+            hdr["calib"] = calib
+        m = s.get("mseed")
+        if m:
+            hdr["mseed"] = AttribDict({k: m[k] for k in ("dataquality", "blkt1001") if k in m})
+        out.append(Trace(data=d, header=hdr))
+    return Stream(out)
+
+
+
+
+def _write_steim2(st, sizes, path) -> bool:
+    """Write int32 traces as STEIM2 MiniSEED, one record per trace; False if too long.
+
+    ``sizes`` are the traces' predicted STEIM2 sizes [bytes] (from `adc_counts`).
+
+    Records overlap in time (a record's pre-trigger samples may precede the end of
+    the previous one on the same channel) and the continuation records of a split
+    trace start at times MiniSEED rounds to the microsecond: pieces of overlapping
+    traces could then not be told apart. One record per trace avoids splits; its
+    length is the power of two above the trace's predicted size (a trace that does
+    not fit after all is written again with a longer record). Traces of more than a
+    1 MiB record return False: the caller writes them the split way.
+    """
+    import io
+
+    from obspy import Stream
+    lens = [max(256, 1 << math.ceil(math.log2(n + 64))) for n in sizes]
+    if max(lens) > MAX_RECORD_LENGTH:
+        return False
+    chunks = []
+    for reclen in sorted(set(lens)):
+        sub = Stream([tr for tr, n in zip(st, lens) if n == reclen])
+        buf = io.BytesIO()
+        sub.write(buf, format="MSEED", encoding="STEIM2", reclen=reclen)
+        if buf.tell() == reclen * len(sub):
+            chunks.append(buf.getvalue())
+            continue
+        for tr in sub:  # a prediction fell short: double that trace's record until it fits
+            n = reclen
+            while True:
+                one = io.BytesIO()
+                Stream([tr]).write(one, format="MSEED", encoding="STEIM2", reclen=n)
+                if one.tell() == n or n >= MAX_RECORD_LENGTH:
+                    chunks.append(one.getvalue())
+                    break
+                n *= 2
+    with open(path, "wb") as f:
+        for c in chunks:
+            f.write(c)
+    return True
+
+
 def write_ae(record, path, format: str = "MSEED"):
     """Write AE hits as MiniSEED plus the side-car ``<path>.json``.
 
@@ -327,6 +547,12 @@ def write_ae(record, path, format: str = "MSEED"):
     has one entry per trace, else from the traces) and ``record_ids``: MiniSEED keeps
     start times to the microsecond and obspy returns its traces grouped by id, so
     these two lists restore the exact times and the record's trace order.
+
+    Digitised records (every sample an integer multiple of one step: the ADC's LSB,
+    ``record.meta["adc_step_v"]`` when given and exact, else detected) are written as
+    STEIM2 int32 counts with ``"adc_step_v"`` and ``"adc_float_dtype"`` in the
+    side-car, which `read_ae` turns back into the same floats bit for bit; any other
+    record is written as float (float32 or float64, as its traces are).
 
     Parameters
     ----------
@@ -340,16 +566,37 @@ def write_ae(record, path, format: str = "MSEED"):
     st = record.data
     if not len(st):
         raise InputError("write_ae: the stream has no traces")
-    st = st.copy()
-    for tr in st:
-        if tr.data.dtype.kind == "f" and tr.data.dtype != np.float32 \
-                and tr.data.dtype != np.float64:
-            tr.data = tr.data.astype(np.float64)
-    kw = {}
-    if format.upper() == "MSEED":
-        kw["reclen"] = _record_length(st)
-    st.write(str(path), format=format.upper(), **kw)
     meta = dict(record.meta)
+    hint = meta.pop("adc_step_v", None)
+    meta.pop("adc_float_dtype", None)
+    if hint is not None and (isinstance(hint, bool) or not isinstance(hint, (int, float))
+                             or not math.isfinite(hint) or hint <= 0):
+        raise InputError(f"write_ae: meta['adc_step_v'] (ADC step) must be a finite step "
+                         f"> 0 V, got {hint!r}")
+    kw = {}
+    fmt = format.upper()
+    step, counts = None, None
+    if fmt == "MSEED" and len({tr.data.dtype for tr in st}) == 1:
+        sizes = []
+        step, counts = hint, adc_counts(st, hint, sizes) if hint is not None else None
+        if counts is None:
+            step, counts = detect_adc_step(st)
+            sizes = []
+            if counts is not None:
+                counts = adc_counts(st, step, sizes)
+    if counts is not None:
+        meta["adc_step_v"] = float(step)
+        meta["adc_float_dtype"] = str(st[0].data.dtype)
+        st = _writable(st, counts, calib=float(step))
+        kw["encoding"] = "STEIM2"
+    else:
+        st = _writable(st, [tr.data.astype(np.float64) if tr.data.dtype.kind == "f"
+                            and tr.data.dtype not in (np.float32, np.float64) else tr.data
+                            for tr in st])
+    if not (counts is not None and _write_steim2(st, sizes, path)):
+        if fmt == "MSEED":
+            kw["reclen"] = _record_length(st)
+        st.write(str(path), format=fmt, **kw)
     ns = meta.get("record_start_ns")
     if not (isinstance(ns, list) and len(ns) == len(st)):
         meta["record_start_ns"] = [int(tr.stats.starttime.ns) for tr in record.data]

@@ -309,9 +309,15 @@ def _render(out, start_ns, src, arr_ns, amp, ch, gain, resonance, rig=True):
             2 * np.pi * src.rig_frequency_hz[k] * t)
 
 
+ADC_STEP_V = 2 * FULL_SCALE_V / 2 ** ADC_BITS  # the DAQ's LSB (exact in binary) [V]
+
+
 def _digitise(x):
-    lsb = 2 * FULL_SCALE_V / 2 ** ADC_BITS
-    return (np.clip(np.round(x / lsb) * lsb, -FULL_SCALE_V, FULL_SCALE_V)).astype(np.float32)
+    # ``+ 0.0`` turns the -0.0 of small negative inputs into the ADC's plain 0 count, so
+    # that the samples are exactly ``count x ADC_STEP_V`` and `labdata.io.write_ae` can
+    # store them as integer counts without losing a bit.
+    v = np.clip(np.round(x / ADC_STEP_V) * ADC_STEP_V, -FULL_SCALE_V, FULL_SCALE_V) + 0.0
+    return v.astype(np.float32)
 
 
 def burst_energy(amplitude_v, frequency_hz, rise_s, decay_s, phase_rad=0.0,
@@ -492,7 +498,8 @@ def record_triggered(src: SourceProcess, rng, *, run="run", noise_rms_v=DEFAULT_
             "sensor": SENSOR, "pretrigger_samples": PRETRIGGER_SAMPLES,
             "record_start_ns": rec_ns, "run_start_ns": run_start_ns,
             "drilling_window_s": [0.0, float(src.duration_s)],
-            "max_records_per_channel": int(max_records), "trigger_mode": trigger}
+            "max_records_per_channel": int(max_records), "trigger_mode": trigger,
+            "adc_step_v": ADC_STEP_V}
     rec = AEHits(Stream(traces), meta=meta, source=f"<virtual lab {run}>",
                  provenance={"format": "virtuallab"})
     truth = _truth(src, arr_ns, amp, gain, noise_rms_v, resonance, starts, max_records,
@@ -606,7 +613,7 @@ def record_continuous(src: SourceProcess, rng, *, start_s=0.0, duration_s=None, 
     meta = {"run": str(run), "gain_db": float(gain_db), "trigger_v": None, "sensor": SENSOR,
             "pretrigger_samples": None, "record_start_ns": [run_start_ns + s] * 4,
             "run_start_ns": run_start_ns, "drilling_window_s": [s * 1e-9, s * 1e-9 + n * 1e-7],
-            "continuous": True}
+            "continuous": True, "adc_step_v": ADC_STEP_V}
     rec = AEHits(Stream(traces), meta=meta, source=f"<virtual lab {run} continuous>",
                  provenance={"format": "virtuallab"})
     truth = _truth(src, arr_ns, amp, gain, noise_rms_v, resonance,
