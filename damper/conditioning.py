@@ -123,6 +123,10 @@ class Conditioned:
     steps: list = field(default_factory=list)
     name: str = "record"
     _trig: tuple = field(default=None, repr=False)
+    # per-cycle [1, cos, sin] fits of displacement and force on the kept cycles, computed by
+    # `condition` with exactly the harmonic estimator's regressors (None: not shared)
+    _cycle_fit: tuple = field(default=None, repr=False)
+    _cycle_index: tuple = field(default=None, repr=False)
 
     @property
     def omega(self) -> float:
@@ -160,9 +164,25 @@ class Conditioned:
                                 self.frequency_hz)
         return out[::self.decimation]
 
+    def cycle_fit(self):
+        """Per-cycle ``[1, cos, sin]`` coefficients of displacement and force, when `condition`
+        computed them with the estimators' regressors on these very arrays (else None)."""
+        fit = self._cycle_fit
+        if fit is None or fit[2] is not self.displacement_mm or fit[3] is not self.force_kN \
+                or fit[4] is not self.cycles:
+            return None
+        return fit[0], fit[1]
+
     def cycle_index(self):
-        """Sample indices of the kept cycles and the cycle label of each."""
-        return cycle_samples(self.cycles)
+        """Sample indices of the kept cycles and the cycle label of each (read-only)."""
+        # every estimator and diagnostic asks for it: built once per ``cycles`` array
+        cached = self._cycle_index
+        if cached is None or cached[0] is not self.cycles:
+            idx, labels = cycle_samples(self.cycles)
+            idx.setflags(write=False)
+            labels.setflags(write=False)
+            cached = self._cycle_index = (self.cycles, (idx, labels))
+        return cached[1]
 
     @property
     def theta(self) -> np.ndarray:
@@ -632,7 +652,10 @@ def condition(time_s, displacement_mm, force_kN, *, frequency_hz=None, velocity_
         t = t[0] + dt * np.arange(len(t))
 
     # --- drive frequency, motion and clipping checks --------------------------------------
-    f_est, x_amp, x_res = estimate_frequency(t[valid], x[valid])
+    # (an all-True mask would only copy the arrays: the same values either way)
+    whole = bool(valid.all())
+    tv, xv, fv = (t, x, f) if whole else (t[valid], x[valid], f[valid])
+    f_est, x_amp, x_res = estimate_frequency(tv, xv)
     if x_amp < 1e-4 or x_amp < 3.0 * x_res:
         raise InputError(f"{name}: displacement_mm shows no drive motion: the strongest "
                          f"sinusoid ({f_est:.3g} Hz) has amplitude {x_amp:.3g} mm against "
@@ -644,8 +667,8 @@ def condition(time_s, displacement_mm, force_kN, *, frequency_hz=None, velocity_
                              f"metadata frequency_hz is {frequency_hz:.4g} Hz ({100 * rel:.1f} % "
                              f"apart; tolerance {100 * frequency_tolerance:g} %)")
     steps.append(f"drive frequency {f_est:.6g} Hz estimated from the displacement")
-    check_clipping(f[valid], name=name, channel="force_kN")
-    check_clipping(x[valid], name=name, channel="displacement_mm")
+    check_clipping(fv, name=name, channel="force_kN")
+    check_clipping(xv, name=name, channel="displacement_mm")
     omega = 2 * np.pi * f_est
     cycles_total = (t[-1] - t[0]) * f_est
     if cycles_total < min_cycles + 2:
@@ -678,7 +701,7 @@ def condition(time_s, displacement_mm, force_kN, *, frequency_hz=None, velocity_
 
     # --- decimation: after the low-pass the band ends at 5 f0, so ~40 samples per cycle
     # carry all of it; velocity and acceleration were taken at the full rate first
-    t_ref = float(t[valid].mean())
+    t_ref = float(t.mean() if valid.all() else t[valid].mean())
     tc_full = t - t_ref
     span = max(float(np.ptp(tc_full)), dt)
     fs_filter = fs
@@ -694,7 +717,7 @@ def condition(time_s, displacement_mm, force_kN, *, frequency_hz=None, velocity_
     u = tc / span
     design = np.column_stack([np.ones_like(u), u, u**2, np.cos(omega * tc), np.sin(omega * tc)])
     sig = np.column_stack([xf, ff] + ([vf] if v_in is not None else []))
-    coef = lstsq(design[valid], sig[valid])
+    coef = lstsq(design, sig) if valid.all() else lstsq(design[valid], sig[valid])
     trend = design[:, :3] @ coef[:3]
     xf, ff = xf - trend[:, 0], ff - trend[:, 1]
     cx = coef[:3, 0]
@@ -713,13 +736,19 @@ def condition(time_s, displacement_mm, force_kN, *, frequency_hz=None, velocity_
                       else (cx[1] + 2 * cx[2] * uf) / span))
 
     # --- whole cycles from displacement maximum to maximum -------------------------------
-    bounds, amps, dropped, phase = _select_cycles(xf, tc, omega, valid, fs, name, min_cycles)
+    # the drift design's sinusoid columns are cos/sin(omega tc) at this omega: shared
+    bounds, amps, dropped, phase = _select_cycles(xf, tc, omega, valid, fs, name, min_cycles,
+                                                  trig=(design[:, 3], design[:, 4]))
     # refine the frequency on the steady cycles only (the ramp biases a whole-record fit)
     sl = slice(bounds[0, 0], bounds[-1, 1])
     omega = _refine_omega(tc[sl], xf[sl], valid[sl], omega)
     f_est = omega / (2 * np.pi)
+    # drive phase at the refined omega, evaluated once for the cycle selection, the static
+    # force and (when ``Conditioned.omega`` reproduces omega bit for bit) the estimators
+    th = omega * tc
+    trig = (th, np.cos(th), np.sin(th))
     bounds, amps, dropped, phase = _select_cycles(xf, tc, omega, valid, fs, name, min_cycles,
-                                                  span=sl)
+                                                  span=sl, trig=trig[1:])
     if len(bounds) < min_cycles:
         raise InputError(f"{name}: only {len(bounds)} whole steady-state cycles after dropping "
                          f"the start-up transient, gaps and filter edges (need at least "
@@ -730,9 +759,11 @@ def condition(time_s, displacement_mm, force_kN, *, frequency_hz=None, velocity_
     # (per-cycle constant of a [1, cos, sin] fit: a plain sample mean over a cycle of
     # non-integer length carries a fraction of the sinusoid)
     labels = np.repeat(np.arange(len(bounds)), bounds[:, 1] - bounds[:, 0])
-    cth, sth = np.cos(omega * tc[kept]), np.sin(omega * tc[kept])
-    const = [c[:, 0] for c in batched_lstsq((np.ones_like(cth), cth, sth),
-                                            (xf[kept], ff[kept]), labels, len(bounds))]
+    cth, sth = trig[1][kept], trig[2][kept]
+    cycle_fit = batched_lstsq((1.0, cth, sth), (xf[kept], ff[kept]), labels,
+                              len(bounds))
+    const = [c[:, 0] for c in cycle_fit]
+    shared = 2 * np.pi * f_est == omega  # Conditioned.omega recomputes it from f_est
     mean_x = float(trend_kept[:, 0].mean() + const[0].mean())
     mean_f = float(trend_kept[:, 1].mean() + const[1].mean())
     steps.append(f"{len(bounds)} whole steady-state cycles kept (dropped: "
@@ -744,7 +775,9 @@ def condition(time_s, displacement_mm, force_kN, *, frequency_hz=None, velocity_
                        mean_force_kN=mean_f, mean_displacement_mm=mean_x, band_hz=band, sos=sos,
                        filter_rate_hz=fs_filter, decimation=q, full_rate=full,
                        channel_skew_s=skew, fixture_mass_kg=float(fixture_mass_kg or 0.0),
-                       dropped_cycles=dropped, steps=steps, name=name)
+                       dropped_cycles=dropped, steps=steps, name=name,
+                       _trig=trig if shared else None,
+                       _cycle_fit=(*cycle_fit, xf, ff, bounds) if shared else None)
 
 
 def _trend_v_full(coef, u, span):
@@ -754,7 +787,8 @@ def _trend_v_full(coef, u, span):
 
 
 def _refine_omega(t, x, valid, omega, iterations=2):
-    t, x = t[valid], x[valid]
+    if not valid.all():
+        t, x = t[valid], x[valid]
     t = t - t.mean()
     u = t / max(float(np.ptp(t)), 1e-12)
     one = np.ones_like(t)
@@ -766,13 +800,17 @@ def _refine_omega(t, x, valid, omega, iterations=2):
     return float(omega)
 
 
-def _select_cycles(xf, tc, omega, valid, fs, name, min_cycles, span=None):
+def _select_cycles(xf, tc, omega, valid, fs, name, min_cycles, span=None, trig=None):
     # the drive phase from the steady span only: the start-up ramp's envelope biases it
+    # (``trig``: cos and sin of ``omega * tc`` on every sample, when the caller has them;
+    # trig functions act element by element, so subsets of them are the same numbers)
     use = valid.copy()
     if span is not None:
         use[:span.start] = False
         use[span.stop:] = False
-    c, s = np.cos(omega * tc[use]), np.sin(omega * tc[use])
+    if trig is None:
+        trig = (np.cos(omega * tc), np.sin(omega * tc))
+    c, s = trig[0][use], trig[1][use]
     a_c, b_s = lstsq(np.column_stack([c, s, np.ones_like(c)]), xf[use])[:2]
     phase = float(np.arctan2(b_s, a_c))  # x ~ A cos(w tc - phase)
     k0 = int(np.ceil((omega * tc[0] - phase) / (2 * np.pi)))
@@ -795,7 +833,7 @@ def _select_cycles(xf, tc, omega, valid, fs, name, min_cycles, span=None):
     if len(bounds) == 0:
         raise InputError(f"{name}: no whole cycle free of gaps and filter edges; at least "
                          f"{min_cycles} are needed")
-    amps = _cycle_amplitudes(xf, tc, omega, bounds)
+    amps = _cycle_amplitudes(xf, tc, omega, bounds, trig=trig)
     late = amps[len(amps) // 2:]
     ref = float(np.median(late))
     spread = float(np.median(np.abs(late - ref)))
@@ -811,8 +849,11 @@ def _select_cycles(xf, tc, omega, valid, fs, name, min_cycles, span=None):
     return bounds[keep], amps[keep], dropped, phase
 
 
-def _cycle_amplitudes(x, tc, omega, bounds):
+def _cycle_amplitudes(x, tc, omega, bounds, trig=None):
     idx, labels = cycle_samples(bounds)
-    c, s = np.cos(omega * tc[idx]), np.sin(omega * tc[idx])
-    coef = batched_lstsq((np.ones_like(c), c, s), x[idx], labels, len(bounds))
+    if trig is None:
+        c, s = np.cos(omega * tc[idx]), np.sin(omega * tc[idx])
+    else:
+        c, s = trig[0][idx], trig[1][idx]
+    coef = batched_lstsq((1.0, c, s), x[idx], labels, len(bounds))
     return np.hypot(coef[:, 1], coef[:, 2])

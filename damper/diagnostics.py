@@ -98,6 +98,23 @@ def _kept(cond):
     return idx, labels
 
 
+def _column_std(a):
+    """``a.std(axis=0)`` of a C-ordered 2-D array, bit for bit, several times faster.
+
+    numpy reduces axis 0 of a C-ordered array row by row, i.e. sums each column strictly in
+    order, with a slow inner loop of length ``k``; a running sum (`numpy.cumsum`) over the
+    contiguous columns adds in the same order. The rest is `numpy.var`'s arithmetic.
+    """
+    # (one column is contiguous: numpy then sums pairwise, so it keeps its own path)
+    if a.ndim != 2 or a.shape[1] < 2 or not a.flags.c_contiguous or a.shape[0] == 0 \
+            or a.dtype != np.float64:
+        return a.std(axis=0)
+    n = a.shape[0]
+    cols = np.ascontiguousarray(a.T)
+    d = cols - (np.cumsum(cols, axis=1)[:, -1] / n)[:, None]
+    return np.sqrt(np.cumsum(d * d, axis=1)[:, -1] / n)
+
+
 def force_distortion(cond: Conditioned, harmonics=5) -> Diagnostic:
     """THD of force and displacement over the kept cycles.
 
@@ -136,7 +153,7 @@ def force_distortion(cond: Conditioned, harmonics=5) -> Diagnostic:
     amps = amps[ok] / gains[ok, None]
     thd = np.sqrt((amps[1:] ** 2).sum(axis=0)) / amps[0]
     n = len(idx)
-    floor = np.sqrt(2 * (len(amps) - 1) / n) * resid.std(axis=0) / amps[0]
+    floor = np.sqrt(2 * (len(amps) - 1) / n) * _column_std(resid) / amps[0]
     thd_f, thd_x = 100 * thd[0], 100 * thd[1]
     excess = max(0.0, thd_f - thd_x)
     limit = max(THRESHOLDS["thd_pct"], 300 * floor[0])
@@ -230,7 +247,12 @@ def restoring_force(cond: Conditioned) -> tuple[Diagnostic, dict]:
 
     filt = cond.filtered_regressors((lambda x, v: (x / xa) ** 2, cube, lambda x, v: np.sign(v)))
     idx, labels = _kept(cond)
-    design = np.column_stack([np.ones(len(idx)), x[idx], v[idx], filt[idx]])
+    # filled in place: the same C-ordered matrix np.column_stack would build, one copy less
+    design = np.empty((len(idx), 3 + filt.shape[1]))
+    design[:, 0] = 1.0
+    design[:, 1] = x[idx]
+    design[:, 2] = v[idx]
+    design[:, 3:] = filt[idx]
     res = cluster_ols(cond.force_kN[idx], design, labels)  # = statsmodels, see damper.ols
     f_amp = float(np.hypot(res.params[1] * xa, res.params[2] * cond.omega * xa))
     terms = {}

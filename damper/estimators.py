@@ -223,6 +223,21 @@ class _Cycles:
         self.cos = cond.cos_theta[self.idx]
         self.sin = cond.sin_theta[self.idx]
         self.count = np.bincount(self.labels, minlength=self.n).astype(float)
+        self._moments = {}
+
+    def moment(self, a, b=None):
+        """Per-cycle sum of channel ``a`` (``"x"``, ``"f"`` or ``"v"``), or of ``a * b``.
+
+        Several estimators need the same sums; each is formed once (``a * b`` and ``b * a``
+        are the same floating-point numbers, so the order of the names does not matter).
+        """
+        key = (a, b) if b is None or a <= b else (b, a)
+        out = self._moments.get(key)
+        if out is None:
+            va = getattr(self, a)
+            out = self.sum(va if b is None else va * getattr(self, b))
+            self._moments[key] = out
+        return out
 
     def sum(self, values):
         return np.bincount(self.labels, values, minlength=self.n)
@@ -266,12 +281,12 @@ def slope_method(cond: Conditioned, _cyc=None) -> Estimate:
     ``K = S_xF / S_xx``, ``C = (S_vF - K S_vx) / S_vv`` with centred sums over one cycle.
     """
     cyc = _cycles(cond, _cyc)
-    xm, fm, vm = cyc.mean(cyc.x), cyc.mean(cyc.f), cyc.mean(cyc.v)
-    sxx = cyc.sum(cyc.x * cyc.x) - cyc.count * xm * xm
-    sxf = cyc.sum(cyc.x * cyc.f) - cyc.count * xm * fm
-    svv = cyc.sum(cyc.v * cyc.v) - cyc.count * vm * vm
-    svf = cyc.sum(cyc.v * cyc.f) - cyc.count * vm * fm
-    svx = cyc.sum(cyc.v * cyc.x) - cyc.count * vm * xm
+    xm, fm, vm = (cyc.moment(a) / cyc.count for a in "xfv")
+    sxx = cyc.moment("x", "x") - cyc.count * xm * xm
+    sxf = cyc.moment("x", "f") - cyc.count * xm * fm
+    svv = cyc.moment("v", "v") - cyc.count * vm * vm
+    svf = cyc.moment("v", "f") - cyc.count * vm * fm
+    svx = cyc.moment("v", "x") - cyc.count * vm * xm
     k = sxf / sxx
     c = (svf - k * svx) / svv * _KN_S_TO_N_S
     return _per_cycle_estimate("slope", cyc, k, c, _CYCLE_NOTE)
@@ -307,9 +322,9 @@ def energy_ellipse(cond: Conditioned, half_window_deg=45.0, _cyc=None) -> Estima
     # The elastic part K x encloses no area on a closed loop, but a loop from maximum to
     # maximum does not close exactly (noise): removing a per-cycle K x first takes that
     # open-loop term, the dominant error, out without changing the area of a closed loop.
-    xm, fm = cyc.mean(cyc.x), cyc.mean(cyc.f)
-    k_fit = (cyc.sum(cyc.x * cyc.f) - cyc.count * xm * fm) / \
-        (cyc.sum(cyc.x * cyc.x) - cyc.count * xm * xm)
+    xm, fm = cyc.moment("x") / cyc.count, cyc.moment("f") / cyc.count
+    k_fit = (cyc.moment("x", "f") - cyc.count * xm * fm) / \
+        (cyc.moment("x", "x") - cyc.count * xm * xm)
     kk = k_fit[cyc.labels]
     g0 = ffull[i] - kk * xfull[i]
     g1 = ffull[i + 1] - kk * xfull[i + 1]
@@ -324,15 +339,23 @@ def energy_ellipse(cond: Conditioned, half_window_deg=45.0, _cyc=None) -> Estima
     win = np.deg2rad(half_window_deg)
     # Hann weights: a hard window edge catches an unequal number of samples on the two sides
     # of a turning point, and the velocity there (C w X sin(W) per sample) leaks into K
-    w_top = np.where(np.abs(psi) < win, np.cos(0.5 * np.pi * psi / win) ** 2, 0.0)
-    pb = np.abs(psi) - np.pi
-    w_bot = np.where(np.abs(pb) < win, np.cos(0.5 * np.pi * pb / win) ** 2, 0.0)
+    w_top = _hann_window(psi, win)
+    w_bot = _hann_window(np.abs(psi) - np.pi, win)
     stop, sbot = cyc.sum(w_top), cyc.sum(w_bot)
     ftop, fbot = cyc.sum(w_top * cyc.f) / stop, cyc.sum(w_bot * cyc.f) / sbot
     xtop, xbot = cyc.sum(w_top * cyc.x) / stop, cyc.sum(w_bot * cyc.x) / sbot
     k = (ftop - fbot) / (xtop - xbot)
     return _per_cycle_estimate("energy", cyc, k, c, _CYCLE_NOTE,
                                energy_J=w_d, amplitude_mm=amp)
+
+
+def _hann_window(p, win):
+    """``cos(pi p / (2 win))^2`` where ``|p| < win``, else 0 (the cosine evaluated only where
+    it is kept: a quarter of the samples at the default window)."""
+    inside = np.abs(p) < win
+    w = np.zeros_like(p)
+    w[inside] = np.cos(0.5 * np.pi * p[inside] / win) ** 2
+    return w
 
 
 def harmonic_method(cond: Conditioned, _cyc=None) -> Estimate:
@@ -356,8 +379,13 @@ def harmonic_method(cond: Conditioned, _cyc=None) -> Estimate:
     ``K'' = Im K*``, ``C = K''/w``, ``tan(delta) = K''/K'``.
     """
     cyc = _cycles(cond, _cyc)
-    cols = (np.ones_like(cyc.theta), cyc.cos, cyc.sin)
-    cx, cf = batched_lstsq(cols, (cyc.x, cyc.f), cyc.labels, cyc.n)
+    # `condition` already solved this very system (same regressors, same samples) for the
+    # static force; reuse it when it is still attached to these arrays
+    fit = cond.cycle_fit()
+    if fit is None:
+        cols = (1.0, cyc.cos, cyc.sin)
+        fit = batched_lstsq(cols, (cyc.x, cyc.f), cyc.labels, cyc.n)
+    cx, cf = fit
     x1 = cx[:, 1] - 1j * cx[:, 2]
     f1 = cf[:, 1] - 1j * cf[:, 2]
     kstar = f1 / x1
@@ -442,7 +470,7 @@ def joint_least_squares(cond: Conditioned, extra_terms=(), cov_type="cluster", h
         from labdata.errors import InputError
         raise InputError(f"cov_type: expected 'cluster' or 'HAC', got {cov_type!r}")
     ci = np.asarray(res.conf_int(alpha=1 - CONFIDENCE))
-    per = batched_lstsq(cols[:3], cyc.f, cyc.labels, cyc.n)
+    per = _per_cycle_joint(cyc)
     extras = {"df": float(res.df_resid_inference if getattr(res, "df_resid_inference", None)
                           else res.df_resid),
               "cycles": cyc.n, "r_squared": float(res.rsquared),
@@ -456,6 +484,22 @@ def joint_least_squares(cond: Conditioned, extra_terms=(), cov_type="cluster", h
                     (float(ci[2, 0] * _KN_S_TO_N_S), float(ci[2, 1] * _KN_S_TO_N_S)),
                     cyc.frame(stiffness_kN_mm=per[:, 1], damping_Ns_mm=per[:, 2] * _KN_S_TO_N_S),
                     note, extras, sm_results)
+
+
+def _per_cycle_joint(cyc):
+    """``batched_lstsq([1, x, v], f, ...)`` from the shared per-cycle moments: the normal
+    equations hold exactly the sums that batched_lstsq would form (``1 * a`` is ``a``)."""
+    m = cyc.moment
+    g = np.empty((cyc.n, 3, 3))
+    g[:, 0, 0] = cyc.count
+    g[:, 0, 1] = g[:, 1, 0] = m("x")
+    g[:, 0, 2] = g[:, 2, 0] = m("v")
+    g[:, 1, 1] = m("x", "x")
+    g[:, 1, 2] = g[:, 2, 1] = m("x", "v")
+    g[:, 2, 2] = m("v", "v")
+    r = np.empty((cyc.n, 3, 1))
+    r[:, 0, 0], r[:, 1, 0], r[:, 2, 0] = m("f"), m("x", "f"), m("v", "f")
+    return np.linalg.solve(g, r)[..., 0]
 
 
 def _cycles(cond, cyc):

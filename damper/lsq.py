@@ -33,8 +33,9 @@ def batched_lstsq(columns, y, labels, n_groups):
 
     Parameters
     ----------
-    columns : sequence of ndarray, each shape (n,)
-        Regressors. [-]
+    columns : sequence of ndarray, each shape (n,), or the number 1.0
+        Regressors; ``1.0`` stands for a constant column of ones (its products are the
+        other columns themselves, so they are not formed). [-]
     y : ndarray, shape (n,), or sequence of such arrays
         Response, or several responses sharing the regressors (the per-group normal matrix
         is then built and factorised once). [-]
@@ -52,11 +53,19 @@ def batched_lstsq(columns, y, labels, n_groups):
     k = len(columns)
     g = np.empty((n_groups, k, k))
     r = np.empty((n_groups, k, len(ys)))
+    one = [isinstance(c, float) and c == 1.0 for c in columns]
+
+    def product(i, a):  # columns[i] * a, where 1 * a is a itself (bit for bit)
+        return a if one[i] else columns[i] * a
+
     for i in range(k):
         for m, yy in enumerate(ys):
-            r[:, i, m] = np.bincount(labels, columns[i] * yy, minlength=n_groups)
+            r[:, i, m] = np.bincount(labels, product(i, yy), minlength=n_groups)
         for j in range(i, k):
-            g[:, i, j] = g[:, j, i] = np.bincount(labels, columns[i] * columns[j],
-                                                  minlength=n_groups)
+            if one[i] and one[j]:  # a sum of ones: the (exact) count
+                w = None
+            else:
+                w = product(j, columns[i]) if one[j] else product(i, columns[j])
+            g[:, i, j] = g[:, j, i] = np.bincount(labels, w, minlength=n_groups)
     coef = np.linalg.solve(g, r)
     return [coef[..., m] for m in range(len(ys))] if several else coef[..., 0]

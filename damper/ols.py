@@ -119,10 +119,12 @@ def cluster_ols(y, design, groups) -> ClusterOLS:
     params = coef / scale
     normalized_cov = gram_inv / np.outer(scale, scale)
     n_groups = int(groups.max()) + 1 if len(groups) else 0
-    scores = design * resid[:, None]
+    # scores laid out one regressor per row: bincount reads them without a strided copy
+    # (the products are the same numbers as ``design * resid[:, None]``)
+    scores = np.multiply(design.T, resid, order="C")
     sums = np.empty((n_groups, design.shape[1]))
     for j in range(design.shape[1]):
-        sums[:, j] = np.bincount(groups, scores[:, j], minlength=n_groups)
+        sums[:, j] = np.bincount(groups, scores[j], minlength=n_groups)
     n_groups = int(np.count_nonzero(np.bincount(groups, minlength=n_groups)))
     meat = sums.T @ sums
     n, k = design.shape
