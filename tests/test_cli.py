@@ -305,3 +305,21 @@ def test_demo_writes_the_inventory(demo):
         "bitrock demo: [1/3", "bitrock demo: [2/3", "bitrock demo: [3/3",
         "bitrock demo: report of the sample campaign ..."]
     assert (folder / "report" / "report.html").is_file() and "report:" in out
+
+
+
+def test_closed_output_pipe_is_not_an_internal_error(monkeypatch, capsys):
+    # `bitrock ... | head -1`: the reader went away; that is not a bug of ours
+    import labdata.cli
+    from reports.cli import main
+
+    def writes_into_a_closed_pipe(args):
+        raise BrokenPipeError(32, "Broken pipe")
+    monkeypatch.setattr(labdata.cli, "_cmd_inspect", writes_into_a_closed_pipe)
+    stdout = sys.stdout
+    try:
+        rc = main(["inspect", "tests/data"])
+    finally:
+        sys.stdout = stdout
+    assert rc == 0
+    assert "internal error" not in capsys.readouterr().err
