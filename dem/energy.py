@@ -2,12 +2,15 @@
 
 Balance (every term in J, from the start of the `Simulation`):
 
-``E0 + W_boundary + E_injected = E_kin + E_strain + D_local + D_viscous + D_friction + E_bonds_broken + residual``
+``E0 + W_boundary + W_external + E_injected =``
+``E_kin + E_strain + D_local + D_viscous + D_friction + E_bonds_broken + residual``
 
 ``E0`` is the kinetic plus strain energy at the start; ``E_injected`` the energy
 the caller added by editing the state (`Simulation.invalidate_neighbors`); ``W_boundary`` the work of
 the walls (``sum F_wall->particles . v_wall dt``) and of prescribed (fixed)
-degrees of freedom; ``E_strain = sum F^2/(2k)`` over contacts (normal and shear),
+degrees of freedom; ``W_external`` the work of the applied particle loads
+(`Simulation.external_force_N`, trapezoidal on each step's displacement);
+``E_strain = sum F^2/(2k)`` over contacts (normal and shear),
 intact bonds (normal, shear, bending) and wall contacts; ``E_bonds_broken`` the
 strain energy a bond held when it failed (also recorded per event). The residual
 is the time-integration error, O(dt^2).
@@ -42,6 +45,7 @@ class EnergyBalance:
     friction_contacts_J: float
     friction_walls_J: float
     bonds_broken_J: float
+    external_work_J: float = 0.0
 
     @property
     def boundary_work_J(self) -> float:
@@ -67,7 +71,8 @@ class EnergyBalance:
     @property
     def residual_J(self) -> float:
         """Input minus accounted energy (integration error). [J]"""
-        return (self.initial_J + self.injected_J + self.boundary_work_J - self.kinetic_J - self.strain_J
+        return (self.initial_J + self.injected_J + self.boundary_work_J + self.external_work_J
+                - self.kinetic_J - self.strain_J
                 - self.dissipated_J - self.bonds_broken_J)
 
     def as_dict(self) -> dict:

@@ -36,14 +36,17 @@ Run it::
     sim.walls.work_J[k]       # cumulative work done BY wall k on the particles
     sim.walls.segments_m      # current end points (x0, y0, x1, y1) per wall
     sim.time_s, sim.step_count, sim.dt_s, sim.critical_timestep(), sim.n_bonds_broken
+    sim.external_force_N[k] = (fx, fy)   # applied loads, (n, 2) view, zero by default;
+    sim.external_moment_N_m[k] = mz      # (n,) view; kept until changed (see below)
     sim.energy() -> EnergyBalance: initial_J, injected_J, boundary_work_J (= wall_work_J +
-                    prescribed_work_J), kinetic_J, strain_J (contacts, bonds, walls),
+                    prescribed_work_J), external_work_J, kinetic_J, strain_J (contacts,
+                    bonds, walls),
                     local_damping_J, viscous_J, friction_contacts_J, friction_walls_J,
                     bonds_broken_J, dissipated_J, residual_J, as_dict()
     sim.bond_breaks() -> DataFrame(bond, i, j, step, time_s, x_m, y_m, mode, energy_J)
     sim.contacts()    -> DataFrame(i, j, overlap_m, normal_force_N, shear_force_N, nx, ny)
     sim.invalidate_neighbors()   # after moving particles, changing radii or adding bonds
-    sim.book_injected_energy(J)  # energy added by hand (external loads), keeps the balance
+    sim.book_injected_energy(J)  # energy added by hand (velocity edits), keeps the balance
     sim.set_threads(n)           # Numba threads (None: 1 below 2000 particles, else Numba's)
 
 Errors are `dem.DemError` (a ValueError) naming the argument; a diverging run
@@ -51,8 +54,11 @@ raises it with the step, the time step and the critical step.
 
 Model: see `dem.params` (linear contact, parallel bonds, failure rules),
 `dem.integrate` (velocity Verlet, critical step), `dem.energy` (balance),
-`dem.walls`. The neighbour list is a cell list with a Verlet skin
-(`dem.neighbors`), rebuilt when a particle has moved more than half the skin,
+`dem.walls`. External loads: a force (and moment) per particle added to the
+unbalanced force at every force evaluation, so local damping acts on it (PFC's
+convention for applied loads); its work is ``external_work_J``, trapezoidal on
+each step's displacement like the wall work. The neighbour list is a cell list
+with a Verlet skin (`dem.neighbors`), rebuilt when a particle has moved more than half the skin,
 shear history carried across rebuilds.
 """
 from __future__ import annotations
@@ -66,10 +72,12 @@ from .errors import DemError
 from .integrate import timestep_from_stiffness
 from .jit import get_threads, set_threads
 from .kernels.build import build_pairs, build_wall_candidates, carry_history
-from .kernels.layout import (A_BREAK, A_FIXWORK, A_FRIC, A_FRICW, A_LOCAL, A_NBREAK, A_VISC,
+from .kernels.layout import (A_BREAK, A_EXTWORK, A_FIXWORK, A_FRIC, A_FRICW, A_LOCAL,
+                             A_NBREAK, A_VISC,
                              A_VISCW, NACC, NS, S_ALPHA, S_DT, S_KN, S_KS, S_MU,
                              S_SKIN, S_STEPFRAC, S_TIME, S_ZN, S_ZS, ST_REBUILD, ST_UNSTABLE,
-                             WDX, WDY, WWORK, WZN, WZS, X, XREF, Y, YREF, B_GN, B_GS, B_GR)
+                             WDX, WDY, WWORK, WZN, WZS, X, XREF, Y, YREF, B_GN, B_GS, B_GR,
+                             FX, FY, MZ, FDX, FDY, FDZ, VX, VY, W, FIX_X, FIX_Y, FIX_ROT)
 from .kernels.step import active_contacts, advance, stiffness_sums, strain_energy
 from .params import ContactParams, DampingParams
 from .state import MODE_SHEAR, MODE_TENSION, State
@@ -144,6 +152,11 @@ class Simulation:
         self.max_residual_fraction = float(max_residual_fraction)
         self._injected_J = 0.0
         self._since_check = 0
+        # external loads (3, n): fx, fy, moment; allocated on first use so the plain
+        # path passes empty arrays and the kernel skips them
+        self._ext = None
+        self._ext_applied = None
+        self._no_ext = np.zeros((3, 0))
         self.contact = contact
         self.damping = damping
         self.walls = walls if walls is not None else Walls()
@@ -260,9 +273,113 @@ class Simulation:
     def _advance_kernel(self, nsteps, mode):
         st = self.state
         b = st.bonds
-        return advance(int(nsteps), int(mode), int(self.step_count), st.P, st.fixed, b.F, b.I,
-                       self._pi, self._pj, self._pfs, self.walls.F, self._cp, self._cw,
-                       self._cfs, self._S, self._fbuf, self._wbuf, self._ebuf, self._dbuf)
+        E = self._no_ext if self._ext is None else self._ext
+        out = advance(int(nsteps), int(mode), int(self.step_count), st.P, st.fixed, b.F, b.I,
+                      self._pi, self._pj, self._pfs, self.walls.F, self._cp, self._cw,
+                      self._cfs, self._S, self._fbuf, self._wbuf, self._ebuf, self._dbuf, E)
+        if self._ext is not None:
+            self._ext_applied[:] = E
+        return out
+
+    def _apply_load_changes(self):
+        """Make external loads changed since the last force evaluation act now: the
+        stored unbalanced force (used by the next half kick) and its local damping
+        are patched, so a load set before `run` acts from the current time, and
+        within every step the load is constant (its work is then exactly
+        ``E . dx``)."""
+        E, A = self._ext, self._ext_applied
+        # A holds finite values only, and NaN != NaN: a non-finite load counts as changed
+        if np.array_equal(E, A):
+            return
+        changed = np.flatnonzero(np.any(E != A, axis=0))
+        bad = ~np.isfinite(E[:, changed])
+        if bad.any():
+            row, k = np.unravel_index(int(np.argmax(bad)), bad.shape)
+            what = "external_moment_N_m" if row == 2 else f"external_force_N[:, {row}]"
+            raise DemError(f"Simulation: {what} of particle {changed[k]} is not finite")
+        P, fixed, alpha = self.state.P, self.state.fixed[changed], self._S[S_ALPHA]
+        for row, frow, drow, bit in ((0, FX, FDX, FIX_X), (1, FY, FDY, FIX_Y),
+                                     (2, MZ, FDZ, FIX_ROT)):
+            f = P[frow, changed] + (E[row, changed] - A[row, changed])
+            P[frow, changed] = f
+            v = P[VX if row == 0 else VY if row == 1 else W, changed]
+            fd = np.where(v == 0.0, 0.0, -np.copysign(alpha * np.abs(f), v))
+            P[drow, changed] = np.where(fixed & bit, 0.0, fd)
+        A[:, changed] = E[:, changed]
+
+    # ------------------------------------------------------------------ external loads
+    def _ext_rows(self):
+        if self._ext is None:
+            n = self.state.n
+            self._ext = np.zeros((3, n))
+            self._ext_applied = np.zeros((3, n))
+        return self._ext
+
+    @property
+    def external_force_N(self) -> np.ndarray:
+        """Applied force on each particle, shape (n, 2), zero by default (a
+        writable view: ``sim.external_force_N[k] = (fx, fy)``). [N]
+
+        Added to the contact, bond and wall force at every force evaluation, so it
+        enters the local damping like any unbalanced force (PFC's convention for
+        applied loads). It is kept until changed; a change acts from the current
+        time (the next `step`/`run` patches the stored force), and its work
+        (``EnergyBalance.external_work_J``) is integrated with the trapezoidal
+        rule over each step's displacement, like the wall work (the load is
+        constant within a step, so that is ``E . dx`` exactly).
+        On a fixed DOF the prescription's reaction absorbs it (booked as
+        prescribed work)."""
+        return self._ext_rows()[:2].T
+
+    @external_force_N.setter
+    def external_force_N(self, value):
+        v = np.asarray(value, dtype=np.float64)
+        n = self.state.n
+        if v.shape not in ((2,), (n, 2)):
+            raise DemError(f"Simulation.external_force_N: shape {v.shape}, need ({n}, 2)")
+        self._check_finite_loads(v, "external_force_N")
+        self._ext_rows()[:2] = np.broadcast_to(v, (n, 2)).T
+
+    @property
+    def external_moment_N_m(self) -> np.ndarray:
+        """Applied moment on each particle, shape (n,), zero by default
+        (writable view; see `external_force_N`). [N m]"""
+        return self._ext_rows()[2]
+
+    @external_moment_N_m.setter
+    def external_moment_N_m(self, value):
+        v = np.asarray(value, dtype=np.float64)
+        n = self.state.n
+        if v.shape not in ((), (n,)):
+            raise DemError(f"Simulation.external_moment_N_m: shape {v.shape}, need ({n},)")
+        self._check_finite_loads(v, "external_moment_N_m")
+        self._ext_rows()[2] = v
+
+    @staticmethod
+    def _check_finite_loads(v, name):
+        bad = ~np.isfinite(v)
+        if bad.any():
+            k = np.unravel_index(int(np.argmax(bad)), v.shape)
+            raise DemError(f"Simulation.{name}: value at index {tuple(int(a) for a in k)} "
+                           f"is not finite")
+
+    @property
+    def external_work_J(self) -> float:
+        """Work of the external loads so far (as in `energy`, without computing the
+        rest of the balance). [J]"""
+        return float(self._acc[A_EXTWORK])
+
+    @property
+    def has_external_loads(self) -> bool:
+        """Whether external loads have been set up (`external_force_N` or
+        `external_moment_N_m` accessed). [-]"""
+        return self._ext is not None
+
+    def clear_external_loads(self) -> None:
+        """Set every external force and moment to zero (their work so far stays
+        booked)."""
+        if self._ext is not None:
+            self._ext[:] = 0.0
 
     def _collect(self):
         self._acc += self._ebuf.sum(axis=0)
@@ -299,6 +416,7 @@ class Simulation:
     def _check_balance(self):
         e = self.energy()
         scale = (abs(e.initial_J) + abs(e.boundary_work_J) + abs(e.injected_J)
+                 + abs(e.external_work_J)
                  + abs(e.dissipated_J) + abs(e.bonds_broken_J))
         # An absolute floor: a stress-free assembly has only round-off energy, and a relative
         # test alone would call it unstable. 1e-9 of the energy of every particle moving its
@@ -313,6 +431,8 @@ class Simulation:
                 f"critical ~{self.critical_timestep():.4g} s); reduce dt_s or safety")
 
     def _advance(self, n):
+        if self._ext is not None:
+            self._apply_load_changes()
         mode = 0
         left = int(n)
         while left > 0:
@@ -405,7 +525,8 @@ class Simulation:
             kinetic_translational_J=kt, kinetic_rotational_J=kr, strain_contacts_J=ec,
             strain_bonds_J=eb, strain_walls_J=ew, local_damping_J=float(a[A_LOCAL]),
             viscous_J=float(a[A_VISC] + a[A_VISCW]), friction_contacts_J=float(a[A_FRIC]),
-            friction_walls_J=float(a[A_FRICW]), bonds_broken_J=float(a[A_BREAK]))
+            friction_walls_J=float(a[A_FRICW]), bonds_broken_J=float(a[A_BREAK]),
+            external_work_J=float(a[A_EXTWORK]))
 
     @property
     def n_bonds_broken(self) -> int:

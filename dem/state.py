@@ -46,11 +46,11 @@ _PROPS = {  # name -> (row, doc)
     "r_m": (R, "radius (assigning calls `set_radii`, which updates mass and inertia). [m]"),
     "mass_kg": (M, "mass rho pi r^2 t. [kg]"),
     "inertia_kg_m2": (I, "moment of inertia m r^2/2. [kg m^2]"),
-    "fx_N": (FX, "x force of contacts, bonds and walls (with their dashpots, without local "
-                 "damping), last step. [N]"),
-    "fy_N": (FY, "y force of contacts, bonds and walls (with their dashpots, without local "
-                 "damping), last step. [N]"),
-    "moment_N_m": (MZ, "moment of contacts, bonds and walls, last step. [N m]"),
+    "fx_N": (FX, "x force of contacts, bonds, walls (with their dashpots) and external loads, "
+                 "without local damping, last step. [N]"),
+    "fy_N": (FY, "y force of contacts, bonds, walls (with their dashpots) and external loads, "
+                 "without local damping, last step. [N]"),
+    "moment_N_m": (MZ, "moment of contacts, bonds, walls and external loads, last step. [N m]"),
 }
 
 

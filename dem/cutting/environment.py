@@ -6,8 +6,10 @@ so the cutter can enter and leave), a cutter of two perpendicular segments
 with back-rake, and drives the cutter horizontally at a speed V. Vertically
 the cutter is either held at a fixed depth of cut (``tool=None``) or carried
 by a tool model (`dem.cutting.tool`), integrated between chunks of DEM steps.
-Optional: mud pressure on the free surface (`dem.cutting.pressure`) and
-cleaning (`dem.cutting.cleaning`). `CuttingRun.run` returns a `CutResult`
+Optional: mud pressure on the free surface (`dem.cutting.pressure`, applied
+as the engine's external particle forces, re-found every 100 steps and after
+every deletion; its work is in the engine's energy balance) and cleaning
+(`dem.cutting.cleaning`). `CuttingRun.run` returns a `CutResult`
 (time series, crack events, fragments, deleted particles) that
 `dem.cutting.outputs.summarize` turns into the per-run numbers.
 
@@ -109,8 +111,9 @@ class CutResult:
         height), ``fx_N`` (cutting force on the cutter, resisting the motion:
         positive), ``fy_N`` (upward rock force on the cutter), ``cutter_work_J``
         (cumulative work of the cutter on the rock), ``bonds_broken``,
-        ``deleted_area_m2`` (cumulative solid area of deleted particles) and, for a
-        tool run, ``rock_impulse_N_s`` (the integral of the rock force the tool has
+        ``deleted_area_m2`` (cumulative solid area of deleted particles), with mud
+        pressure ``pressure_work_J`` (cumulative work of the pressure forces on the
+        rock: negative while the rock heaves against the mud) and, for a tool run, ``rock_impulse_N_s`` (the integral of the rock force the tool has
         felt), ``engaged`` and the tool state (``tool_mass_y_m, tool_deflection_m,
         tool_spring_force_N, ...``).
     breaks : pandas.DataFrame
@@ -152,7 +155,8 @@ class CuttingRun:
     tool : RigidTool or PvardTool, optional
         Vertical tool model; the cutter then starts with its tip on the surface. [-]
     pressure_Pa : float
-        Mud pressure on the free surface. [Pa]
+        Mud pressure on the free surface (`dem.cutting.pressure.PressureLoad`
+        between the outer edges of the specimen). [Pa]
     cleaning : Cleaning, optional
         Deletion of loose particles near the cutter (`dem.cutting.cleaning`).
     chunk_steps : int
@@ -232,6 +236,7 @@ class CuttingRun:
         self._impulse_N_s = 0.0
         self._breaks = []
         self._deleted = []
+        self._deleted_area_m2 = 0.0
         self._fragments = []
 
     # ---------------------------------------------------------------- set-up
@@ -291,6 +296,7 @@ class CuttingRun:
         st = self.state
         t = self.time_s()
         gone = np.flatnonzero(~keep)
+        self._deleted_area_m2 += float(np.sum(np.pi * st.r_m[gone] ** 2))
         self._deleted.append(pd.DataFrame({"time_s": t, "id": self.ids[gone],
                                            "x_m": st.x_m[gone], "y_m": st.y_m[gone],
                                            "r_m": st.r_m[gone]}))
@@ -319,11 +325,15 @@ class CuttingRun:
                   name=nm)
         self.walls = w
         dt = self.sim.dt_s
+        old = self.sim
         self.sim = Simulation(self.state, self.contact, walls=w, damping=self.damping,
                               dt_s=dt, threads=self.threads)
+        if old.has_external_loads:
+            # the kept particles keep their loads until the pressure chain is re-found
+            self.sim.external_force_N = old.external_force_N[keep]
+            self.sim.external_moment_N_m = old.external_moment_N_m[keep]
         if self.pressure is not None:
-            self.pressure._f = None
-            self.pressure._forces = None
+            self.pressure.invalidate()
 
     def run(self, distance_m, max_steps=None, callback=None) -> CutResult:
         """Move the cutter `distance_m` to the right.
@@ -380,8 +390,9 @@ class CuttingRun:
                        "cutter_work_J": self.cutter_work_J(),
                        "bonds_broken": sum(len(b) for b in self._breaks)
                        + self.sim.n_bonds_broken,
-                       "deleted_area_m2": float(sum(np.sum(np.pi * d["r_m"] ** 2)
-                                                    for d in self._deleted))}
+                       "deleted_area_m2": self._deleted_area_m2}
+                if self.pressure is not None:
+                    row["pressure_work_J"] = self.pressure.work_J
                 if self.tool is not None:
                     row["rock_impulse_N_s"] = self._impulse_N_s
                     row["engaged"] = bool(self.engaged)

@@ -19,10 +19,11 @@ __all__ = [n for n in dir() if n.isupper()]  # re-exported rows, used by the ker
 
 # energy accumulators (J) and counters
 # A_VISC: minus the work of all dashpot forces on the particles; A_VISCW: work of
-# the wall dashpots' force through the walls' own motion (dissipation = A_VISC + A_VISCW)
+# the wall dashpots' force through the walls' own motion (dissipation = A_VISC + A_VISCW);
+# A_EXTWORK: work of the external (applied) particle loads, trapezoidal on each step's motion
 (A_WALLWORK, A_FIXWORK, A_LOCAL, A_VISC, A_VISCB, A_VISCW, A_FRIC, A_FRICW, A_BREAK,
- A_NBREAK) = range(10)
-NACC = 10
+ A_NBREAK, A_EXTWORK) = range(11)
+NACC = 11
 
 # scalar parameters of a run (float array S)
 S_KN, S_KS, S_MU, S_ZN, S_ZS, S_ALPHA, S_DT, S_TIME, S_SKIN, S_STEPFRAC = range(10)

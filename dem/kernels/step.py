@@ -10,15 +10,21 @@ One step (state x_n, v_n, F_n known):
    use the mid-step velocity); each of ``nchunk`` fixed chunks of pairs, bonds
    and wall candidates accumulates into its own force buffer (no races, and the
    summation order does not depend on the number of threads);
-4. reduce the buffers, local damping ``Fd = -alpha |F| sign(v)`` per DOF, second
-   half kick.
+4. reduce the buffers, add the external (applied) loads ``E`` if any, local
+   damping ``Fd = -alpha |F| sign(v)`` per DOF on that total unbalanced force (as
+   PFC does: damping acts on applied loads too, so a loaded particle at rest
+   settles), second half kick.
 
 Energy: the work of local damping and of prescribed DOFs is accumulated per half
 kick as ``F . (v_before + v_after)/2 . dt/2``, which is exactly the kinetic-energy
 change each half kick produces; dashpot (viscous) forces are kept in their own rows so their work is
 accumulated the same way; friction dissipation in a slipping step is the
 trapezoidal work done on the shear spring minus its energy change (zero when it
-sticks); wall work uses the trapezoidal rule on the wall's displacement.
+sticks); wall work uses the trapezoidal rule on the wall's displacement, and the
+work of the external loads the trapezoidal rule on each particle's step
+displacement, ``(E_n + E_{n+1})/2 . (x_{n+1} - x_n)`` (and ``M dtheta``), booked at
+the drift; ``E`` changes only between calls, and `dem.engine.Simulation` makes a
+change act at once (it patches the stored force), so within a step ``E_n = E_{n+1}``.
 """
 import math
 
@@ -31,9 +37,9 @@ from .layout import (X, Y, VX, VY, TH, W, R, M, IM, II, FX, FY, MZ, FDX, FDY, FD
                      B_EBREAK, B_I, B_J, B_STEP, B_MODE, B_CRIT, FIX_X, FIX_Y, FIX_ROT,
                      WAX, WAY, WBX, WBY, WVX, WVY, WKN, WKS, WMU, WZN, WZS, WFX, WFY, WWORK,
                      WFPX, WFPY, WDX, WDY, WFVX, WFVY, A_FIXWORK, A_LOCAL, A_VISC,
-                     A_VISCW, A_FRIC, A_FRICW, A_BREAK, A_NBREAK, S_KN, S_KS, S_MU, S_ZN,
-                     S_ZS, S_ALPHA, S_DT, S_TIME, S_SKIN, S_STEPFRAC, ST_DONE, ST_REBUILD,
-                     ST_UNSTABLE)
+                     A_VISCW, A_FRIC, A_FRICW, A_BREAK, A_NBREAK, A_EXTWORK, S_KN, S_KS, S_MU,
+                     S_ZN, S_ZS, S_ALPHA, S_DT, S_TIME, S_SKIN, S_STEPFRAC, ST_DONE,
+                     ST_REBUILD, ST_UNSTABLE)
 
 
 @njit
@@ -265,10 +271,11 @@ def _forces_chunk(c, nchunk, P, pi, pj, pfs, BF, BI, WF, cp, cw, cfs, S, F, wb, 
 
 
 @njit(inline="always")
-def _kick_drift(i, P, fixed, hdt, dt):
+def _kick_drift(i, P, fixed, hdt, dt, E, ext):
     """First half kick and drift of particle i; returns the work of local damping,
-    of the prescribed DOFs and of the dashpots, the squared step length over r^2
-    and the squared displacement since the last list build."""
+    of the prescribed DOFs, of the dashpots and of the external loads `E` (if
+    `ext`) on the drift, the squared step length over r^2 and the squared
+    displacement since the last list build."""
     f = fixed[i]
     wloc = 0.0
     wfix = 0.0
@@ -305,11 +312,14 @@ def _kick_drift(i, P, fixed, hdt, dt):
     P[X, i] += ddx
     P[Y, i] += ddy
     P[TH, i] += P[W, i] * dt
+    wext = 0.0
+    if ext:
+        wext = E[0, i] * ddx + E[1, i] * ddy + E[2, i] * P[W, i] * dt
     rr = P[R, i]
     sd = (ddx * ddx + ddy * ddy) / (rr * rr)
     ex = P[X, i] - P[XREF, i]
     ey = P[Y, i] - P[YREF, i]
-    return wloc, wfix, wvis, sd, ex * ex + ey * ey
+    return wloc, wfix, wvis, wext, sd, ex * ex + ey * ey
 
 
 @njit
@@ -389,8 +399,12 @@ def _wall_reduce(WF, wbuf, ebuf, dt, forces_only):
 
 @pnjit
 def advance(nsteps, mode, step0, P, fixed, BF, BI, pi, pj, pfs, WF, cp, cw, cfs, S,
-            fbuf, wbuf, ebuf, dbuf):
+            fbuf, wbuf, ebuf, dbuf, E):
     """Run up to `nsteps` steps.
+
+    `E` (3, N): external force x, y and moment per particle, added to the
+    unbalanced force at every force evaluation; ``(3, 0)`` for none (the loops
+    then skip it).
 
     mode 0: normal; 1: resume after a rebuild (the drift of the first step is
     done); 2: forces only at the current state (no increments, no motion).
@@ -410,6 +424,7 @@ def advance(nsteps, mode, step0, P, fixed, BF, BI, pi, pj, pfs, WF, cp, cw, cfs,
     frac2 = S[S_STEPFRAC] * S[S_STEPFRAC]
     forces_only = mode == 2
     vis = fbuf.shape[1] == 6
+    ext = E.shape[1] == n and n > 0
     dti = 0.0 if forces_only else dt
     if mode == 0 and nsteps > 0:
         for c in prange(nchunk):
@@ -418,11 +433,13 @@ def advance(nsteps, mode, step0, P, fixed, BF, BI, pi, pj, pfs, WF, cp, cw, cfs,
             wl = 0.0
             wf = 0.0
             wv = 0.0
+            we = 0.0
             for i in range((c * n) // nchunk, ((c + 1) * n) // nchunk):
-                a1, a2, a3, sd, d2 = _kick_drift(i, P, fixed, hdt, dt)
+                a1, a2, a3, a4, sd, d2 = _kick_drift(i, P, fixed, hdt, dt, E, ext)
                 wl += a1
                 wf += a2
                 wv += a3
+                we += a4
                 if not (sd <= smax):
                     smax = sd
                 dmax = max(dmax, d2)
@@ -431,6 +448,7 @@ def advance(nsteps, mode, step0, P, fixed, BF, BI, pi, pj, pfs, WF, cp, cw, cfs,
             ebuf[c, A_LOCAL] += wl
             ebuf[c, A_FIXWORK] += wf
             ebuf[c, A_VISC] += wv
+            ebuf[c, A_EXTWORK] += we
         status, info = _after_drift(P, WF, dbuf, S, dt, skin, frac2)
         if status != ST_DONE:
             return 0, status, info
@@ -448,6 +466,7 @@ def advance(nsteps, mode, step0, P, fixed, BF, BI, pi, pj, pfs, WF, cp, cw, cfs,
             wl = 0.0
             wf = 0.0
             wv = 0.0
+            we = 0.0
             for i in range((c * n) // nchunk, ((c + 1) * n) // nchunk):
                 # second half kick of this step (written out: see _forces_chunk)
                 fx = 0.0
@@ -474,6 +493,10 @@ def advance(nsteps, mode, step0, P, fixed, BF, BI, pi, pj, pfs, WF, cp, cw, cfs,
                     fx += gx
                     fy += gy
                     mz += gz
+                if ext:
+                    fx += E[0, i]
+                    fy += E[1, i]
+                    mz += E[2, i]
                 P[FVX, i] = gx
                 P[FVY, i] = gy
                 P[FVZ, i] = gz
@@ -555,6 +578,8 @@ def advance(nsteps, mode, step0, P, fixed, BF, BI, pi, pj, pfs, WF, cp, cw, cfs,
                     P[X, i] += ddx
                     P[Y, i] += ddy
                     P[TH, i] += P[W, i] * dt
+                    if ext:
+                        we += E[0, i] * ddx + E[1, i] * ddy + E[2, i] * P[W, i] * dt
                     rr = P[R, i]
                     sd = (ddx * ddx + ddy * ddy) / (rr * rr)
                     ex = P[X, i] - P[XREF, i]
@@ -568,6 +593,7 @@ def advance(nsteps, mode, step0, P, fixed, BF, BI, pi, pj, pfs, WF, cp, cw, cfs,
                 ebuf[c, A_LOCAL] += wl
                 ebuf[c, A_FIXWORK] += wf
                 ebuf[c, A_VISC] += wv
+                ebuf[c, A_EXTWORK] += we
         _wall_reduce(WF, wbuf, ebuf, dt, forces_only)
         if forces_only:
             return 0, ST_DONE, 0

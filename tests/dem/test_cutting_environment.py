@@ -109,3 +109,31 @@ def test_run_errors():
         CuttingRun(st, depth_m=1e-3, chunk_steps=7, sample_steps=50)
     with pytest.raises(DemError, match="distance_m"):
         CuttingRun(st, depth_m=1e-3).run(-1.0)
+
+
+def test_external_loads_and_pressure_survive_particle_deletion():
+    st = _block(12, 4)
+    p = 5e6
+    run = CuttingRun(st, speed_m_s=4.0, depth_m=0.5e-3, pressure_Pa=p)
+    run.pressure.apply(run.sim, run.chunk_steps)
+    t = st.thickness_m
+    span = run.x_right_m - run.x_left_m
+    assert run.sim.external_force_N[:, 1].sum() == pytest.approx(-p * t * span, rel=1e-12)
+    # tag every particle's load by its id, then delete one top and one bottom particle
+    run.sim.external_moment_N_m = run.ids * 1e-3
+    keep = np.ones(st.n, bool)
+    gone = [int(np.argmax(st.y_m)), int(np.argmin(st.y_m))]
+    keep[gone] = False
+    old_f = run.sim.external_force_N[keep].copy()
+    run._delete(keep, [])
+    assert run.sim.state.n == st.n - 2
+    np.testing.assert_array_equal(run.sim.external_moment_N_m, run.ids * 1e-3)
+    np.testing.assert_array_equal(run.sim.external_force_N, old_f)
+    # the chain is re-found on the new simulation: the exposed particles change, the
+    # total stays p t times the span
+    run.pressure.apply(run.sim, run.chunk_steps)
+    f = run.sim.external_force_N
+    assert f[:, 1].sum() == pytest.approx(-p * t * span, rel=1e-12)
+    assert not np.array_equal(f, old_f)
+    res = run.run(2e-3)
+    assert res.series["pressure_work_J"].notna().all()

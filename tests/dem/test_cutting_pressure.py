@@ -1,59 +1,104 @@
-"""Mud pressure on the free-surface chain: exact totals and a static block."""
+"""Mud pressure on the free-surface chain as engine external forces: exact totals,
+a closed chain, static blocks and discs, the energy balance."""
 import numpy as np
 import pytest
 
 import dem
-from dem.cutting.pressure import PressureLoad, free_surface, pressure_forces, surface_chain_forces
+from dem.cutting.pressure import (PressureLoad, closed_surface, free_surface, pressure_forces,
+                                  surface_chain_forces)
 from dem.errors import DemError
+
+BOND = dem.BondParams(tensile_strength_Pa=1e9, cohesion_Pa=1e9)
 
 
 def _block(nx=16, ny=10, r=1e-3):
     return dem.State.hex_lattice(nx, ny, r, origin_m=(r, r)), 2 * r * nx
 
 
-def test_flat_surface_total_is_p_times_chord_and_only_top_row_loaded():
+def test_flat_surface_total_is_p_times_chord_and_each_top_particle_its_share():
     st, L = _block()
-    p = 5e6
+    p, r, t = 5e6, 1e-3, st.thickness_m
     fx, fy, s = pressure_forces(st, p, 0.0, L)
-    assert fy.sum() == pytest.approx(-p * st.thickness_m * L, rel=1e-12)
-    assert fx.sum() == pytest.approx(p * st.thickness_m * (s.y_m[-1] - s.y_m[0]), abs=1e-6)
+    assert fy.sum() == pytest.approx(-p * t * L, rel=1e-12)
+    # the block is symmetric; the chain's end heights differ by the round-off of
+    # sqrt(R^2 - dx^2) at dx = R (~1e-11 m)
+    assert abs(fx.sum()) < 1e-8 * p * t * L
     top = st.y_m > st.y_m.max() - 1e-9
-    assert set(np.flatnonzero(np.hypot(fx, fy) > 0)) <= set(np.flatnonzero(top))
-    assert top.sum() == s.exposed.size
+    loaded = np.flatnonzero(np.hypot(fx, fy) > 0)
+    assert set(loaded) == set(np.flatnonzero(top)) == set(s.exposed)
+    # an interior top particle carries the pressure over its own width 2r, normal to
+    # the flat surface; the top row is a short one, so each end particle also covers
+    # the r between it and the wall (with the vertical step down to the row below)
+    o = np.flatnonzero(top)[np.argsort(st.x_m[top])]
+    assert np.allclose(fy[o[1:-1]], -p * t * 2 * r, rtol=1e-9)
+    assert np.allclose(fy[o[[0, -1]]], -p * t * 3 * r, rtol=1e-9)
+    assert np.allclose(fx[o[1:-1]], 0.0, atol=1e-9 * p * t * r)
 
 
-def test_rough_surface_total_equals_rotated_chord():
+def test_rough_surface_total_is_p_times_the_rotated_chord():
     rng = np.random.default_rng(3)
     n = 300
     x = rng.uniform(0, 0.05, n)
     y = rng.uniform(0, 0.01, n) + 0.002 * np.sin(60 * x)
     r = rng.uniform(0.4e-3, 0.8e-3, n)
     st = dem.State.from_arrays(x, y, r, thickness_m=0.013)
-    p = 3.4e6
+    p, t = 3.4e6, st.thickness_m
     fx, fy, s = pressure_forces(st, p, 0.0, 0.05)
-    t = st.thickness_m
-    assert fx.sum() == pytest.approx(p * t * (s.y_m[-1] - s.y_m[0]), rel=1e-9, abs=1e-9)
     assert fy.sum() == pytest.approx(-p * t * 0.05, rel=1e-12)
-    # the chain is a height function sitting on or above every particle's top
-    top = np.interp(x, s.x_m, s.y_m)
-    assert np.all(top >= y + r - 1e-12)
+    # the chain ends on the first and last owners' circles, at the end abscissae
+    o0, o1 = s.owner[0], s.owner[-1]
+    y0 = y[o0] + np.sqrt(r[o0] ** 2 - (s.x_m[0] - x[o0]) ** 2 * (r[o0] / np.hypot(
+        s.x_m[0] - x[o0], s.y_m[0] - y[o0])) ** 2)
+    y1 = y[o1] + np.sqrt(r[o1] ** 2 - (s.x_m[-1] - x[o1]) ** 2 * (r[o1] / np.hypot(
+        s.x_m[-1] - x[o1], s.y_m[-1] - y[o1])) ** 2)
+    assert fx.sum() == pytest.approx(p * t * (y1 - y0), rel=1e-9, abs=1e-9)
+    # the envelope is a height function on or above every particle's top
+    assert np.all(np.interp(x, s.x_m, s.y_m) >= y + r - 1e-12)
+    # every force acts at a centre and points into the rock (downwards on average)
+    assert np.all(fy[s.exposed] <= 1e-9 * p * t * r.max())
 
 
-def test_closed_chain_has_no_net_force_or_moment():
-    rng = np.random.default_rng(1)
-    ang = np.sort(rng.uniform(0, 2 * np.pi, 40))
-    rad = 0.01 * (1 + 0.3 * rng.uniform(size=40))
-    # clockwise traversal keeps the interior (the rock) on the right-hand side
-    x, y = rad[::-1] * np.cos(ang[::-1]) + 0.3, rad[::-1] * np.sin(ang[::-1]) - 0.1
-    owner = np.arange(40)
-    fx, fy = surface_chain_forces(x, y, owner, 2e6, thickness_m=1.0, closed=True)
-    scale = 2e6 * 0.01
+def test_a_chain_past_the_rock_ends_with_the_rock():
+    # the block spans [0, L]; asked for [-L, 3L] the chain covers the rock only
+    st, L = _block(8, 4)
+    p, t = 1e6, st.thickness_m
+    probe = 1e-3
+    fx, fy, s = pressure_forces(st, p, -L, 3 * L, probe_m=probe)
+    h = 0.25e-3
+    assert abs(s.x_m[0] + probe) <= h and abs(s.x_m[-1] - (L + probe)) <= h
+    assert fy.sum() == pytest.approx(-p * t * (s.x_m[-1] - s.x_m[0]), rel=1e-12)
+
+
+def _disc(radius_m=12e-3, r=0.5e-3):
+    st, _ = _block(60, 60, r)
+    cx, cy = st.x_m.mean(), st.y_m.mean()
+    st = st.subset(np.hypot(st.x_m - cx, st.y_m - cy) < radius_m)
+    dem.bond_touching(st, BOND)
+    return st
+
+
+def test_closed_chain_on_a_disc_has_no_net_force_or_moment():
+    st = _disc()
+    p, t = 2e6, st.thickness_m
+    fx, fy, s = pressure_forces(st, p, closed=True)
+    R = float(np.max(np.hypot(st.x_m - st.x_m.mean(), st.y_m - st.y_m.mean())))
+    scale = p * t * R
+    assert s.closed and s.exposed.size > 50
     assert abs(fx.sum()) < 1e-12 * scale and abs(fy.sum()) < 1e-12 * scale
-    moment = np.sum(x * fy - y * fx)
-    assert abs(moment) < 1e-12 * scale * 0.3
-    # inward: the force pushes towards the interior
-    cx, cy = x.mean(), y.mean()
-    assert np.sum((x - cx) * fx + (y - cy) * fy) < 0
+    # forces at the centres: no net moment about any point (the origin here)
+    moment = np.sum(st.x_m * fy - st.y_m * fx)
+    assert abs(moment) < 1e-12 * scale * (R + abs(st.x_m.mean()) + abs(st.y_m.mean()))
+    # inward, and the magnitude sums to p times the loaded perimeter (about 2 pi R)
+    cx, cy = st.x_m.mean(), st.y_m.mean()
+    e = s.exposed
+    assert np.all((st.x_m[e] - cx) * fx[e] + (st.y_m[e] - cy) * fy[e] < 0)
+    per = np.hypot(fx, fy).sum() / (p * t)
+    assert per == pytest.approx(2 * np.pi * (R + 0.5e-3), rel=0.05)
+    # the synthetic chain of the old test: vertices owned one each, equal sharing
+    ang = np.sort(np.random.default_rng(1).uniform(0, 2 * np.pi, 40))[::-1]
+    x, y = 0.01 * np.cos(ang) + 0.3, 0.01 * np.sin(ang) - 0.1
+    gx, gy = surface_chain_forces(x, y, np.arange(40), p, closed=True)
+    assert abs(gx.sum()) < 1e-12 * p * 0.01 and abs(gy.sum()) < 1e-12 * p * 0.01
 
 
 def test_surface_is_refound_when_a_particle_leaves():
@@ -71,9 +116,31 @@ def test_surface_is_refound_when_a_particle_leaves():
     assert below.size == 2 and set(below) <= set(s1.exposed)
 
 
-def test_pressure_on_a_settled_block_gives_interior_stress_minus_p():
+def _crossing_force_y(sim, y0):
+    """y force the part above the line y = y0 receives from the part below (contacts
+    and bonds crossing it). [N]"""
+    st = sim.state
+    c = sim.contacts()
+    i, j = c["i"].to_numpy(), c["j"].to_numpy()
+    nx, ny = c["nx"].to_numpy(), c["ny"].to_numpy()
+    fyj = c["normal_force_N"].to_numpy() * ny + c["shear_force_N"].to_numpy() * nx
+    b = st.bonds
+    bi, bj = b.i[b.intact], b.j[b.intact]
+    dx, dy = st.x_m[bj] - st.x_m[bi], st.y_m[bj] - st.y_m[bi]
+    d = np.hypot(dx, dy)
+    byj = -b.normal_force_N[b.intact] * dy / d + b.shear_force_N[b.intact] * dx / d
+    total = 0.0
+    for a, q, f in ((i, j, fyj), (bi, bj, byj)):
+        cross = (np.minimum(st.y_m[a], st.y_m[q]) < y0) & (np.maximum(st.y_m[a], st.y_m[q]) > y0)
+        up = st.y_m[q] > st.y_m[a]
+        total += float(np.sum(np.where(up, f, -f)[cross]))
+    return total
+
+
+def test_pressure_on_a_bonded_block_in_walls_gives_interior_stress_minus_p():
     r, nx, ny = 1e-3, 16, 10
     st, W = _block(nx, ny, r)
+    dem.bond_touching(st, BOND)
     H = st.y_m.max() + r
     walls = dem.Walls()
     walls.add(0, 0, W, 0, name="bottom")
@@ -81,35 +148,135 @@ def test_pressure_on_a_settled_block_gives_interior_stress_minus_p():
     walls.add(W, 0, W, 2 * H, name="right")
     sim = dem.Simulation(st, dem.ContactParams(friction=0.0), walls=walls,
                          damping=dem.DampingParams(0.7), threads=1)
-    p = 10e6
-    load = PressureLoad(p, 0.0, W)
-    for _ in range(800):
+    p, t = 10e6, st.thickness_m
+    load = PressureLoad(p, 0.0, W, refresh_steps=50)
+    for _ in range(600):
         load.apply(sim, 5)
         sim.run(5)
-    bottom = -sim.walls.force_N[sim.walls.index("bottom"), 1]
-    assert -bottom == pytest.approx(-p * W * st.thickness_m, rel=0.05)
-    # interior stress: the traction on a horizontal section between two rows (exact in a
-    # static state: every contact crossing it carries part of the load)
-    c = sim.contacts()
-    i, j = c["i"].to_numpy(), c["j"].to_numpy()
-    y0 = r + 4.5 * np.sqrt(3.0) * r
-    cross = (np.minimum(st.y_m[i], st.y_m[j]) < y0) & (np.maximum(st.y_m[i], st.y_m[j]) > y0)
-    syy = -np.sum((c["normal_force_N"] * np.abs(c["ny"]))[cross]) / (W * st.thickness_m)
-    assert cross.sum() >= 2 * nx - 2
-    assert syy == pytest.approx(-p, rel=0.05)
-    # the energy balance closes with the kicks booked as injected energy
+    assert sim.external_force_N[:, 1].sum() == pytest.approx(-p * W * t, rel=1e-12)
+    bottom = sim.walls.force_N[sim.walls.index("bottom"), 1]
+    assert bottom == pytest.approx(-p * W * t, rel=0.01)
+    # interior stress on horizontal sections between rows
+    for row in (2.5, 4.5, 6.5):
+        y0 = r + row * np.sqrt(3.0) * r
+        syy = -_crossing_force_y(sim, y0) / (W * t)
+        assert syy == pytest.approx(-p, rel=0.05)
+    # the energy balance closes with the pressure work booked by the engine
     e = sim.energy()
-    assert abs(e.residual_J) < 0.01 * abs(e.injected_J)
-    assert e.injected_J > 0
+    assert e.external_work_J > 0 and e.injected_J == 0.0
+    assert load.work_J == e.external_work_J
+    assert abs(e.residual_J) < 0.01 * e.external_work_J
+
+
+def test_a_bonded_disc_under_pressure_is_in_equilibrium_at_mean_stress_minus_p():
+    st = _disc()
+    r = 0.5e-3
+    c0 = np.array([st.x_m.mean(), st.y_m.mean()])
+    sim = dem.Simulation(st, damping=dem.DampingParams(0.7), threads=1)
+    p, t = 20e6, st.thickness_m
+    load = PressureLoad(p, closed=True, refresh_steps=100)
+    for _ in range(300):
+        load.apply(sim, 10)
+        sim.run(10)
+    # no net force or moment: the disc neither drifts nor spins
+    # (the radial displacement is about p/E R = 6e-6 m)
+    assert np.hypot(st.x_m.mean() - c0[0], st.y_m.mean() - c0[1]) < 1e-8
+    assert abs(np.sum(st.inertia_kg_m2 * st.omega_rad_s)) < 1e-12
+    # interior mean stress (Love's formula on the particles within half the radius):
+    # sigma_m = (1 / 2V) sum l . f, V = 2 sqrt(3) r^2 t per disk of the lattice
+    c = sim.contacts()
+    b = st.bonds
+    ii = np.r_[c["i"].to_numpy(), b.i[b.intact]]
+    jj = np.r_[c["j"].to_numpy(), b.j[b.intact]]
+    # l.f on each end of a pair: -d/2 fn for a contact, +d/2 Fn for a bond (tension +)
+    d = np.hypot(st.x_m[jj] - st.x_m[ii], st.y_m[jj] - st.y_m[ii])
+    lf = 0.5 * d * np.r_[-c["normal_force_N"].to_numpy(), b.normal_force_N[b.intact]]
+    per = np.bincount(ii, lf, st.n) + np.bincount(jj, lf, st.n)
+    R = float(np.max(np.hypot(st.x_m - c0[0], st.y_m - c0[1])))
+    inner = np.hypot(st.x_m - c0[0], st.y_m - c0[1]) < 0.5 * R
+    sm = per[inner] / (2 * 2 * np.sqrt(3) * r * r * t)
+    assert inner.sum() > 100
+    assert sm.mean() == pytest.approx(-p, rel=0.05)
+    e = sim.energy()
+    assert abs(e.residual_J) < 0.01 * e.external_work_J
 
 
 def test_pressure_errors():
     st, L = _block(4, 2)
     with pytest.raises(DemError, match="must exceed x_left_m"):
         free_surface(st.x_m, st.y_m, st.r_m, L, 0.0)
-    with pytest.raises(DemError, match="chain is broken"):
-        free_surface(st.x_m, st.y_m, st.r_m, 0.0, 10 * L, probe_m=0.0)
+    # two blocks with a gap wider than the probe: the chain is broken at the gap
+    two = dem.State.from_arrays(np.r_[st.x_m, st.x_m + 2 * L], np.r_[st.y_m, st.y_m],
+                                np.r_[st.r_m, st.r_m])
+    with pytest.raises(DemError, match=r"no particle under x = 0.00[89]\d* m; the chain is broken"):
+        free_surface(two.x_m, two.y_m, two.r_m, 0.0, 3 * L, probe_m=0.0)
+    with pytest.raises(DemError, match="no particle between x = 1 and 2 m"):
+        free_surface(st.x_m, st.y_m, st.r_m, 1.0, 2.0)
     with pytest.raises(DemError, match="must be >= 0"):
         PressureLoad(-1.0, 0.0, L)
+    with pytest.raises(DemError, match="open chain needs x_left_m and x_right_m"):
+        PressureLoad(1e6)
+    with pytest.raises(DemError, match="open chain needs x_left_m and x_right_m"):
+        pressure_forces(st, 1e6)
     with pytest.raises(DemError, match="not finite"):
         surface_chain_forces([0, 1], [0, 0], [0, 1], float("nan"))
+    with pytest.raises(DemError, match="not star-shaped"):
+        closed_surface(st.x_m, st.y_m, st.r_m, centre_m=(1.0, 1.0))
+    with pytest.raises(DemError, match="n_vertices=2 must be >= 3"):
+        closed_surface(st.x_m, st.y_m, st.r_m, n_vertices=2)
+
+
+def _hex_cut(p, nx=30, ny=8, r=0.5e-3):
+    from dem.cutting import Cleaning, Cutter, CuttingRun, summarize
+    st = dem.State.hex_lattice(nx, ny, r, origin_m=(r, r))
+    dem.bond_touching(st, dem.BondParams(tensile_strength_Pa=44e6, cohesion_Pa=44e6))
+    st.vx_m_s[:] = np.random.default_rng(0).normal(0.0, 1e-3, st.n)
+    run = CuttingRun(st, dem.ContactParams(), dem.DampingParams(0.7),
+                     Cutter(length_m=2e-3, second="up"), speed_m_s=4.0, depth_m=1.0e-3,
+                     pressure_Pa=p, cleaning=Cleaning(1, zone_m=3e-3, every_steps=500))
+    res = run.run(0.010)
+    return run, res, summarize(res)
+
+
+def test_specific_energy_and_mse_rise_with_bottom_hole_pressure():
+    rows = []
+    for p in (0.0, 10e6, 30e6):
+        run, res, row = _hex_cut(p)
+        rows.append(row)
+        if p > 0:
+            s = res.series
+            # chips heave against the mud: the pressure's work ends negative
+            assert s["pressure_work_J"].iloc[-1] < 0
+            # the balance of the last simulation (after the last deletion) closes
+            e = run.sim.energy()
+            scale = (abs(e.initial_J) + abs(e.boundary_work_J) + abs(e.external_work_J)
+                     + e.dissipated_J + e.bonds_broken_J)
+            assert abs(e.residual_J) < 0.01 * scale
+            assert res.info["pressure_Pa"] == p
+    eps = [r["specific_energy_Pa"] for r in rows]
+    mse = [r["mse_thesis_Pa"] for r in rows]
+    # confinement: each step of pressure raises both by more than the pressure step
+    # (chaotic single cuts scatter by tens of %, far less than the rise)
+    assert eps[1] - eps[0] > 10e6 and eps[2] - eps[1] > 20e6
+    assert mse[1] - mse[0] > 10e6 and mse[2] - mse[1] > 20e6
+
+
+@pytest.mark.slow
+def test_specific_energy_rises_with_pressure_on_the_shipped_graded_specimen():
+    from dem.cutting import Cleaning, Cutter, CuttingRun, summarize
+    from dem.cutting.build import shipped_specimen
+    st0, mat = shipped_specimen(cutter_width_m=0.013, layer_m=2e-3,
+                                name="ledgerwood_graded_seed0")
+    st0 = st0.subset(st0.x_m < st0.x_m.min() + 5e-3)
+    eps, mse = [], []
+    for p in (0.0, 10e6, 30e6):
+        st = st0.copy()
+        st.vx_m_s[:] = np.random.default_rng(0).normal(0.0, 1e-4, st.n)
+        run = CuttingRun(st, mat.contact, dem.DampingParams(mat.local_damping),
+                         Cutter(length_m=4e-3, second="up"), speed_m_s=1.0, depth_m=0.3e-3,
+                         pressure_Pa=p, cleaning=Cleaning(1, zone_m=2.5e-3, every_steps=500))
+        row = summarize(run.run(3e-3), porosity=mat.porosity)
+        eps.append(row["specific_energy_Pa"])
+        mse.append(row["mse_thesis_Pa"])
+    assert eps[0] < eps[1] < eps[2]
+    assert mse[0] < mse[1] < mse[2]

@@ -1,0 +1,287 @@
+"""Mud-pressure (BHP) figures of the cutting environment (prints tables; not a test).
+
+    python bench/dem_pressure_study.py chain              # exact chain totals
+    python bench/dem_pressure_study.py static             # block in walls, free disc
+    python bench/dem_pressure_study.py bhp [--psi 0 100 200 500 1000] [--depth-mm 0.3]
+                                           [--length-mm 3] [--seeds 0] [--lattice]
+    python bench/dem_pressure_study.py overhead [--steps 2000] [--repeats 3]
+
+``chain``: the total chain force against p times the chord on a flat and a rough
+surface, and the net force and moment of a closed chain round a bonded disc.
+
+``static``: a bonded hex block in frictionless walls under p (interior sigma_yy
+on three sections, sigma_xx for reference: with rigid side walls it is the
+Poisson-constrained nu/(1-nu) p, not p), a bonded disc under p all round (mean
+stress of the interior by Love's formula), and the energy balance with the
+pressure work booked by the engine.
+
+``bhp``: fixed-depth cuts at bottom-hole pressures given in psi (1000 psi =
+6.895 MPa) on the shipped graded Ledgerwood specimen (top 2 mm, first 5 mm;
+``--lattice`` for a bonded hex block instead): eps = Fs/(w d) and MSE from
+`dem.cutting.summarize`, the pressure's work and the energy residual of the last
+simulation (the environment rebuilds it after each deletion).
+
+``overhead``: cost per step of the external-force rows on the engine benchmark
+assembly (5k disks, one thread): no loads, loads set to zero, loads set to a
+small force; interleaved repeats, ratio of the medians of the process CPU time.
+
+Environment: ``NUMBA_NUM_THREADS=1`` is set here (shared machines).
+"""
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+import time
+from pathlib import Path
+
+os.environ.setdefault("NUMBA_NUM_THREADS", "1")
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+import numpy as np  # noqa: E402
+
+import dem  # noqa: E402
+from dem.cutting import Cleaning, Cutter, CuttingRun, summarize  # noqa: E402
+from dem.cutting.pressure import PressureLoad, pressure_forces  # noqa: E402
+
+PSI_PA = 6894.757293168
+BOND = dem.BondParams(tensile_strength_Pa=1e9, cohesion_Pa=1e9)
+
+
+def _block(nx, ny, r):
+    return dem.State.hex_lattice(nx, ny, r, origin_m=(r, r))
+
+
+def _disc(radius_m=12e-3, r=0.5e-3):
+    st = _block(60, 60, r)
+    cx, cy = st.x_m.mean(), st.y_m.mean()
+    st = st.subset(np.hypot(st.x_m - cx, st.y_m - cy) < radius_m)
+    dem.bond_touching(st, BOND)
+    return st
+
+
+def chain():
+    p = 5e6
+    st = _block(16, 10, 1e-3)
+    L = 32e-3
+    fx, fy, _ = pressure_forces(st, p, 0.0, L)
+    print(f"flat chain  : sum Fy / (-p t L) - 1 = {fy.sum() / (-p * st.thickness_m * L) - 1:.2e}, "
+          f"sum Fx / (p t L) = {fx.sum() / (p * st.thickness_m * L):.2e}")
+    rng = np.random.default_rng(3)
+    x = rng.uniform(0, 0.05, 300)
+    y = rng.uniform(0, 0.01, 300) + 0.002 * np.sin(60 * x)
+    r = rng.uniform(0.4e-3, 0.8e-3, 300)
+    rs = dem.State.from_arrays(x, y, r, thickness_m=0.013)
+    fx, fy, _ = pressure_forces(rs, p, 0.0, 0.05)
+    print(f"rough chain : sum Fy / (-p t L) - 1 = {fy.sum() / (-p * 0.013 * 0.05) - 1:.2e}")
+    d = _disc()
+    fx, fy, s = pressure_forces(d, p, closed=True)
+    R = float(np.max(np.hypot(d.x_m - d.x_m.mean(), d.y_m - d.y_m.mean())))
+    sc = p * d.thickness_m * R
+    m = np.sum((d.x_m - d.x_m.mean()) * fy - (d.y_m - d.y_m.mean()) * fx)
+    print(f"closed chain: {s.exposed.size} particles, |sum F| / (p t R) = "
+          f"{np.hypot(fx.sum(), fy.sum()) / sc:.2e}, |sum M| / (p t R^2) = {abs(m) / (sc * R):.2e}")
+
+
+def _crossing_force_y(sim, y0):
+    st = sim.state
+    c = sim.contacts()
+    i, j = c["i"].to_numpy(), c["j"].to_numpy()
+    fyj = (c["normal_force_N"].to_numpy() * c["ny"].to_numpy()
+           + c["shear_force_N"].to_numpy() * c["nx"].to_numpy())
+    b = st.bonds
+    k = b.intact
+    bi, bj = b.i[k], b.j[k]
+    dx, dy = st.x_m[bj] - st.x_m[bi], st.y_m[bj] - st.y_m[bi]
+    dd = np.hypot(dx, dy)
+    byj = -b.normal_force_N[k] * dy / dd + b.shear_force_N[k] * dx / dd
+    tot = 0.0
+    for a, q, f in ((i, j, fyj), (bi, bj, byj)):
+        cross = (np.minimum(st.y_m[a], st.y_m[q]) < y0) & (np.maximum(st.y_m[a], st.y_m[q]) > y0)
+        tot += float(np.sum(np.where(st.y_m[q] > st.y_m[a], f, -f)[cross]))
+    return tot
+
+
+def _love(sim, r):
+    """Per-particle Love stress tensor (xx, yy) of a touching hex lattice. [Pa]"""
+    st = sim.state
+    c = sim.contacts()
+    b = st.bonds
+    k = b.intact
+    ii = np.r_[c["i"].to_numpy(), b.i[k]]
+    jj = np.r_[c["j"].to_numpy(), b.j[k]]
+    dx, dy = st.x_m[jj] - st.x_m[ii], st.y_m[jj] - st.y_m[ii]
+    d = np.hypot(dx, dy)
+    nx, ny = dx / d, dy / d
+    fn = np.r_[-c["normal_force_N"].to_numpy(), b.normal_force_N[k]]   # tension +
+    V = 2 * np.sqrt(3) * r * r * st.thickness_m
+    out = []
+    for comp in (nx * nx, ny * ny):
+        lf = 0.5 * d * fn * comp
+        out.append((np.bincount(ii, lf, st.n) + np.bincount(jj, lf, st.n)) / V)
+    return out
+
+
+def static():
+    r, nx, ny = 1e-3, 16, 10
+    st = _block(nx, ny, r)
+    dem.bond_touching(st, BOND)
+    W = 2 * r * nx
+    H = st.y_m.max() + r
+    walls = dem.Walls()
+    walls.add(0, 0, W, 0, name="bottom")
+    walls.add(0, 0, 0, 2 * H, name="left")
+    walls.add(W, 0, W, 2 * H, name="right")
+    sim = dem.Simulation(st, dem.ContactParams(friction=0.0), walls=walls,
+                         damping=dem.DampingParams(0.7), threads=1)
+    p, t = 10e6, st.thickness_m
+    load = PressureLoad(p, 0.0, W, refresh_steps=50)
+    for _ in range(600):
+        load.apply(sim, 5)
+        sim.run(5)
+    rows = [(-_crossing_force_y(sim, r + k * np.sqrt(3) * r) / (W * t)) / p
+            for k in (2.5, 4.5, 6.5)]
+    sxx, syy = _love(sim, r)
+    inner = (st.x_m > 4 * r) & (st.x_m < W - 4 * r) & (st.y_m > 4 * r) & (st.y_m < H - 4 * r)
+    e = sim.energy()
+    print(f"block in walls, p = {p / 1e6:g} MPa, {st.n} disks: sigma_yy/p on sections "
+          + ", ".join(f"{v:.4f}" for v in rows)
+          + f"; Love interior sigma_yy/p = {syy[inner].mean() / p:.4f}, sigma_xx/p = "
+          f"{sxx[inner].mean() / p:.4f}; bottom wall / (p W t) = "
+          f"{sim.walls.force_N[0, 1] / (-p * W * t):.5f}; residual / W_ext = "
+          f"{e.residual_J / e.external_work_J:.2e}")
+    d = _disc()
+    c0 = np.array([d.x_m.mean(), d.y_m.mean()])
+    sim = dem.Simulation(d, damping=dem.DampingParams(0.7), threads=1)
+    p = 20e6
+    load = PressureLoad(p, closed=True, refresh_steps=100)
+    for _ in range(300):
+        load.apply(sim, 10)
+        sim.run(10)
+    sxx, syy = _love(sim, 0.5e-3)
+    rr = np.hypot(d.x_m - c0[0], d.y_m - c0[1])
+    e = sim.energy()
+    for frac in (0.3, 0.5, 0.7):
+        k = rr < frac * rr.max()
+        print(f"disc, p = {p / 1e6:g} MPa, {d.n} disks, r < {frac:.1f} R ({k.sum()} disks): "
+              f"mean stress / p = {0.5 * (sxx[k] + syy[k]).mean() / p:.4f}, "
+              f"sxx/p = {sxx[k].mean() / p:.4f}, syy/p = {syy[k].mean() / p:.4f}")
+    print(f"disc: centroid drift {np.hypot(*(np.array([d.x_m.mean(), d.y_m.mean()]) - c0)):.2e} m,"
+          f" residual / W_ext = {e.residual_J / e.external_work_J:.2e}")
+
+
+def bhp(psi, depth_mm, length_mm, seeds, lattice):
+    if lattice:
+        r = 0.5e-3
+        st0 = _block(30, 8, r)
+        dem.bond_touching(st0, dem.BondParams(tensile_strength_Pa=44e6, cohesion_Pa=44e6))
+        contact, alpha, porosity, ucs = dem.ContactParams(), 0.7, 0.0, float("nan")
+        cutter, speed = Cutter(length_m=2e-3, second="up"), 4.0
+        zone = 3e-3
+        what = "bonded hex block 30 x 8, R 0.5 mm"
+    else:
+        from dem.cutting.build import shipped_specimen
+        st0, mat = shipped_specimen(cutter_width_m=0.013, layer_m=2e-3,
+                                    name="ledgerwood_graded_seed0")
+        st0 = st0.subset(st0.x_m < st0.x_m.min() + length_mm * 1e-3 + 2e-3)
+        contact, alpha, porosity = mat.contact, mat.local_damping, mat.porosity
+        ucs = float(np.mean([s["ucs_MPa"] for s in mat.achieved["per_seed"]]))
+        cutter, speed = Cutter(length_m=4e-3, second="up"), 1.0
+        zone = 2.5e-3
+        what = f"shipped ledgerwood_graded_seed0, top 2 mm, UCS {ucs:.1f} MPa"
+    print(f"{what}; {st0.n} disks; depth {depth_mm} mm, cut {length_mm} mm at {speed} m/s, "
+          f"cleaning level 1; threads {os.environ.get('NUMBA_NUM_THREADS')}")
+    print(f"{'psi':>6} {'MPa':>6} {'seed':>4} {'eps_MPa':>8} {'MSE_MPa':>8} "
+          f"{'MSE_e_MPa':>9} "
+          f"{'Fn/Fs':>6} {'cracks':>6} {'W_p_J':>9} {'W_cut_J':>9} {'resid/scale':>11} {'wall_s':>6}")
+    table = {}
+    for q in psi:
+        p = q * PSI_PA
+        for seed in seeds:
+            st = st0.copy()
+            st.vx_m_s[:] = np.random.default_rng(seed).normal(0.0, 1e-4, st.n)
+            t0 = time.time()
+            run = CuttingRun(st, contact, dem.DampingParams(alpha), cutter, speed_m_s=speed,
+                             depth_m=depth_mm * 1e-3, pressure_Pa=p,
+                             cleaning=Cleaning(1, zone_m=zone, every_steps=500))
+            res = run.run(length_mm * 1e-3)
+            row = summarize(res, porosity=porosity)
+            e = run.sim.energy()
+            scale = (abs(e.initial_J) + abs(e.boundary_work_J) + abs(e.external_work_J)
+                     + e.dissipated_J + e.bonds_broken_J)
+            s = res.series
+            wp = float(s["pressure_work_J"].iloc[-1]) if "pressure_work_J" in s else 0.0
+            table.setdefault(q, []).append((row["specific_energy_Pa"], row["mse_thesis_Pa"]))
+            print(f"{q:6g} {p / 1e6:6.3f} {seed:4d} {row['specific_energy_Pa'] / 1e6:8.2f} "
+                  f"{row['mse_thesis_Pa'] / 1e6:8.2f} {row['mse_energy_Pa'] / 1e6:9.2f} "
+                  f"{row['fn_over_fs']:6.2f} {row['crack_events']:6d} {wp:9.3g} "
+                  f"{float(s['cutter_work_J'].iloc[-1]):9.3g} {e.residual_J / scale:11.2e} "
+                  f"{time.time() - t0:6.1f}", flush=True)
+    if len(seeds) > 1:
+        for q, v in table.items():
+            a = np.array(v) / 1e6
+            print(f"{q:6g} psi: eps {a[:, 0].mean():.2f} +- {a[:, 0].std(ddof=1):.2f} MPa, "
+                  f"MSE {a[:, 1].mean():.2f} +- {a[:, 1].std(ddof=1):.2f} MPa")
+
+
+def overhead(steps, repeats):
+    from dem.bench import peer_case
+    from dem.cli import _read_tables
+    work = Path(os.environ.get("BENCH_WORK", Path.home() / ".cache" / "bitrock-lammps-bench"))
+    xyr, pairs = _read_tables(work / "bonded_5k")
+
+    def once(mode):
+        c = peer_case(xyr[:, 0], xyr[:, 1], xyr[:, 2], pairs)
+        sim = dem.Simulation(c.state, c.contact, c.walls, c.damping, dt_s=c.dt_s, threads=1,
+                             n_chunks=1)
+        if mode == "zero":
+            sim.external_force_N[:] = 0.0
+        elif mode == "load":
+            sim.external_force_N[:, 1] = -1.0
+        sim.run(20)
+        # CPU time of this process: on a shared, oversubscribed machine the wall time
+        # mostly measures the other processes
+        t0 = time.process_time()
+        sim.run(steps)
+        return time.process_time() - t0
+
+    res = {m: [] for m in ("none", "zero", "load")}
+    for _ in range(repeats):
+        for m in res:
+            res[m].append(once(m))
+    med = {m: float(np.median(v)) for m, v in res.items()}
+    n = len(xyr)
+    for m, v in med.items():
+        print(f"{m:5s}: {n * steps / v:.3e} particle-steps per CPU s (median of {repeats}), "
+              f"ratio to none {v / med['none']:.3f}")
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__,
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    sub = ap.add_subparsers(dest="cmd", required=True)
+    sub.add_parser("chain")
+    sub.add_parser("static")
+    b = sub.add_parser("bhp")
+    b.add_argument("--psi", type=float, nargs="+", default=[0, 100, 200, 500, 1000])
+    b.add_argument("--depth-mm", type=float, default=0.3)
+    b.add_argument("--length-mm", type=float, default=3.0)
+    b.add_argument("--seeds", type=int, nargs="+", default=[0])
+    b.add_argument("--lattice", action="store_true")
+    o = sub.add_parser("overhead")
+    o.add_argument("--steps", type=int, default=2000)
+    o.add_argument("--repeats", type=int, default=3)
+    a = ap.parse_args(argv)
+    if a.cmd == "chain":
+        chain()
+    elif a.cmd == "static":
+        static()
+    elif a.cmd == "bhp":
+        bhp(a.psi, a.depth_mm, a.length_mm, a.seeds, a.lattice)
+    else:
+        overhead(a.steps, a.repeats)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
