@@ -366,7 +366,7 @@ def _cmd_synth(args) -> int:
 
 # ----------------------------------------------------------------------------- demo
 
-def run_demo(out, seed=0, progress=True, size="thesis") -> dict:
+def run_demo(out, seed=0, progress=True, size="thesis", effects=()) -> dict:
     """Generate the sample campaign into ``out/campaign``, inspect it, write the inventory.
 
     Steps (each later issue adds its own after these): generate (virtual lab), inspect
@@ -382,6 +382,9 @@ def run_demo(out, seed=0, progress=True, size="thesis") -> dict:
         Print one line per step on stderr.
     size : {"thesis", "small"}
         Campaign size.
+    effects : iterable of str
+        Virtual-lab effects of the sample campaign (``bitrock synth --list-effects``);
+        recorded in the manifest as the ground truth.
 
     Returns
     -------
@@ -400,8 +403,11 @@ def run_demo(out, seed=0, progress=True, size="thesis") -> dict:
     out.mkdir(parents=True, exist_ok=True)
 
     t0 = time.perf_counter()
-    say(f"[1/3] generating the {size} sample campaign (seed {seed}) into {camp_dir}")
-    manifest = generate_campaign(camp_dir, seed=seed, size=size, overwrite=True)
+    effects = tuple(effects)
+    say(f"[1/3] generating the {size} sample campaign (seed {seed}, effects "
+        f"{', '.join(effects) or 'none'}) into {camp_dir}")
+    manifest = generate_campaign(camp_dir, seed=seed, effects=effects, size=size,
+                                 overwrite=True)
     timings["generate"] = time.perf_counter() - t0
 
     t0 = time.perf_counter()

@@ -24,9 +24,14 @@ reports.config (an unknown key is an error).
 """
 
 
+# The sample campaign carries one drill-off effect, cutter wear with the depth drilled
+# (`bitrock synth --list-effects`), so that the report's validation loop has an effect to
+# find in the demo and shows its held-out error before and after.
+DEMO_EFFECTS = ("bit_wear",)
+
 DEMO_EPILOG = """\
-Writes OUT/campaign (the virtual-lab sample campaign, seed 0, with its
-manifest.json of ground truth), OUT/inventory.csv (one row per record: the
+Writes OUT/campaign (the virtual-lab sample campaign, seed 0, effect bit_wear,
+with its manifest.json of ground truth), OUT/inventory.csv (one row per record: the
 campaign index), OUT/inventory.json (the `bitrock inspect --json` document of
 OUT/campaign) and OUT/report/ (report.html, tables/, figures/, provenance.json:
 see `bitrock report --help`).
@@ -75,7 +80,8 @@ def _demo(args) -> int:
     from labdata.cli import print_demo_summary, run_demo
 
     from .report import run_demo_report
-    result = run_demo(args.out, progress=not args.quiet, size=args.size)
+    result = run_demo(args.out, progress=not args.quiet, size=args.size,
+                      effects=DEMO_EFFECTS)
     print_demo_summary(result)
     if not args.quiet:
         print("bitrock demo: report of the sample campaign ...", file=sys.stderr)

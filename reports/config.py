@@ -38,12 +38,18 @@ Keys (``[table] key = default`` -- meaning)::
     max_figures = 3                     # loops drawn (those that found an effect first)
 
     [dem]
-    predictions = ""                    # DEM ROP predictions: a CSV (compliance, wob_kN,
-                                        # rop_m_per_h[, rop_sd_m_per_h]) or the rows of
-                                        # `bitrock dem sweep` (CSV, or its --json output:
-                                        # tool, wob_N, rop_m_per_h[, seed]); relative paths
-                                        # are relative to the configuration file
+    predictions = ""                    # "": the cached DEM sweep shipped with bitrock
+                                        # (dem/data/lab_sweep.csv); else a CSV (compliance,
+                                        # wob_kN, rop_m_per_h[, rop_sd_m_per_h]) or the rows
+                                        # of `bitrock dem sweep` (CSV, or its --json output:
+                                        # tool or compliance, wob_N or bit_wob_kN,
+                                        # doc_mean_m or rop_m_per_h[, seed ...]); relative
+                                        # paths are relative to the configuration file
     cutters_sharing_wob = 2             # sweep tables: bit WOB = wob_N x this (lab bit: 2)
+    cutters_per_track = 2               # DOC -> ROP: ROP = this x DOC x rpm x 60 (lab: 2)
+    strength_scaling = true             # DEM DOC x UCS_DEM / UCS_lab (reports.sections.dem)
+    dem_ucs_MPa = 0.0                   # UCS of the DEM rock; 0: the table's ucs_MPa, else
+                                        # the shipped calibration's achieved mean [MPa]
 """
 from __future__ import annotations
 
@@ -68,7 +74,8 @@ DEFAULTS = {
     "cuttings": {"confidence": 0.95},
     "acoustic": {"enabled": True},
     "validation": {"enabled": True, "max_figures": 3},
-    "dem": {"predictions": "", "cutters_sharing_wob": 2},
+    "dem": {"predictions": "", "cutters_sharing_wob": 2, "cutters_per_track": 2,
+            "strength_scaling": True, "dem_ucs_MPa": 0.0},
 }
 
 _FIGURE_FORMATS = ("png", "svg")
@@ -162,6 +169,7 @@ def _check_values(cfg, where):
                            ("damper", "max_surface_figures", 0),
                            ("validation", "max_figures", 0),
                            ("dem", "cutters_sharing_wob", 1),
+                           ("dem", "cutters_per_track", 1), ("dem", "dem_ucs_MPa", 0),
                            ("drilloff", "max_log_figures", 0)):
         if cfg[table][key] < lo:
             raise ConfigError(f"{where}: [{table}] {key} must be >= {lo}, got "

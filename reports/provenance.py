@@ -52,7 +52,7 @@ def package_versions() -> dict:
 
 
 def collect_provenance(campaign_dir, config: dict, *, config_path=None, argv=None,
-                       manifest=None) -> dict:
+                       manifest=None, dem_table=None) -> dict:
     """The provenance record written to ``provenance.json``.
 
     Parameters
@@ -67,13 +67,17 @@ def collect_provenance(campaign_dir, config: dict, *, config_path=None, argv=Non
         The command line; default ``sys.argv``.
     manifest : dict, optional
         A virtual-lab manifest: its seed, size, effects and generator versions are copied.
+    dem_table : dict, optional
+        The DEM table the DEM section used (``path``, ``sha256``, ``bytes``, ``shipped``):
+        an input outside the campaign folder, so hashed here too.
 
     Returns
     -------
     dict
         ``created_utc`` (the only time stamp; tables carry none), ``command_line``,
         ``campaign``, ``platform``, ``versions``, ``config``, ``config_file``
-        (``path``, ``sha256``), ``seeds`` (from the manifest, or null), ``inputs``.
+        (``path``, ``sha256``), ``seeds`` (from the manifest, or null), ``inputs``,
+        ``dem_table`` (or null).
     """
     argv = list(sys.argv if argv is None else argv)
     prov = {
@@ -86,6 +90,7 @@ def collect_provenance(campaign_dir, config: dict, *, config_path=None, argv=Non
         "config_file": None,
         "seeds": None,
         "inputs": input_hashes(campaign_dir),
+        "dem_table": dict(dem_table) if dem_table else None,
     }
     if config_path is not None:
         prov["config_file"] = {"path": str(Path(config_path).resolve()),

@@ -256,7 +256,7 @@ def build_report(campaign_dir, out_dir, config=None, progress=True, *, argv=None
         if key == "provenance":
             ctx.results["provenance"] = collect_provenance(
                 camp_dir, cfg, config_path=cfg_path, argv=argv,
-                manifest=ctx.results.get("manifest"))
+                manifest=ctx.results.get("manifest"), dem_table=ctx.results.get("dem_source"))
         t0 = time.perf_counter()
         sec = _build_section(key, ctx)
         _save_outputs(sec, out, cfg, used, result)
@@ -267,7 +267,8 @@ def build_report(campaign_dir, out_dir, config=None, progress=True, *, argv=None
             result.gaps.append(f"{sec.title}: {g}")
 
     prov = ctx.results.get("provenance") or collect_provenance(
-        camp_dir, cfg, config_path=cfg_path, argv=argv, manifest=ctx.results.get("manifest"))
+        camp_dir, cfg, config_path=cfg_path, argv=argv, manifest=ctx.results.get("manifest"),
+        dem_table=ctx.results.get("dem_source"))
     prov["sections"] = [{"key": s.key, "title": s.title, "status": s.status,
                          "reason": s.reason, "gaps": s.gaps,
                          "elapsed_s": round(result.timings.get(s.key, 0.0), 3)}
@@ -324,6 +325,13 @@ def _highlights(ctx, result) -> list[str]:
                    f"{ae['event_rate_per_s'].max():.3g} /s"
                    + (f" ({int(ae['event_rate_censored'].astype(bool).sum())} capped: lower "
                       "bounds)" if "event_rate_censored" in ae else "") + ".")
+    dem_err = r.get("dem_error")
+    if dem_err is not None and len(dem_err):
+        top, src = dem_err.iloc[-1], r.get("dem_source") or {}
+        origin = "shipped cached sweep" if src.get("shipped") else "given table"
+        out.append(f"DEM vs measured ROP ({origin}, {int(top['n'])} steps): RMSE "
+                   f"{top['rmse_m_per_h']:.3g} m/h "
+                   f"({top['rel_rmse']:.0%} of the mean), bias {top['bias_m_per_h']:+.3g} m/h.")
     for line in r.get("loop_findings", []):
         out.append(line)
     return out

@@ -28,6 +28,12 @@ def build(ctx) -> Section:
                f"(SHA-256 {prov['config_file']['sha256']}).")
     else:
         s.text("Configuration: the defaults (no --config file).")
+    dem = prov.get("dem_table")
+    if dem:
+        origin = ("shipped cached sweep" if dem.get("shipped")
+                  else "given with [dem] predictions")
+        s.text(f"DEM table: {dem['path']} ({origin}, {dem['bytes']} bytes, "
+               f"SHA-256 {dem['sha256']}).")
     s.table("provenance_versions", pd.DataFrame(
         [{"package": k, "version": v} for k, v in prov["versions"].items()]),
         "Software versions")

@@ -47,11 +47,10 @@ window.addEventListener('load', function () {
 </script>"""
 
 
-@pytest.mark.skipif(BROWSER is None, reason="no chromium browser installed (apt-get install "
-                                            "chromium to run the rendering test)")
-def test_report_renders_in_a_browser(full_report, tmp_path):
-    html = full_report.html.read_text(encoding="utf-8")
-    page = tmp_path / "report.html"
+def render_check(report_html, tmp_path):
+    """Render a report in headless chromium; the page's own verdict as a dict."""
+    html = report_html.read_text(encoding="utf-8")
+    page = tmp_path / "report_check.html"
     page.write_text(html.replace("</body>", _CHECK + "</body>"), encoding="utf-8")
     cmd = [BROWSER, "--headless", "--no-sandbox", "--disable-gpu",
            "--disable-background-networking", "--disable-component-update", "--disable-sync",
@@ -60,10 +59,56 @@ def test_report_renders_in_a_browser(full_report, tmp_path):
     proc = subprocess.run(cmd, capture_output=True, text=True, timeout=180)
     m = re.search(r'<div id="render-check">([^<]*)</div>', proc.stdout)
     assert m, f"no verdict in the DOM (rc {proc.returncode}): {proc.stderr[-2000:]}"
-    got = dict(kv.split("=", 1) for kv in m.group(1).split(";") if kv)
-    n_png = sum(1 for p in full_report.figures if p.suffix == ".png")
+    return dict(kv.split("=", 1) for kv in m.group(1).split(";") if kv)
+
+
+def _assert_rendered(got, result):
+    n_png = sum(1 for p in result.figures if p.suffix == ".png")
     assert int(got["images"]) == n_png > 0
     assert got["bad"] == "", f"images that did not load: {got['bad']}"
     assert got["empty"] == "", f"empty sections: {got['empty']}"
-    assert int(got["sections"]) == len(full_report.sections)
+    assert int(got["sections"]) == len(result.sections)
     assert got["sorted"] == "desc"
+
+
+needs_browser = pytest.mark.skipif(BROWSER is None, reason="no chromium browser installed "
+                                   "(apt-get install chromium to run the rendering test)")
+
+
+@needs_browser
+def test_report_renders_in_a_browser(full_report, tmp_path):
+    _assert_rendered(render_check(full_report.html, tmp_path), full_report)
+
+
+@pytest.mark.slow
+@needs_browser
+def test_the_demo_report_is_complete_in_a_browser(tmp_path, capsys):
+    """`bitrock demo OUT` (thesis size), as the README's first command: every section built
+    with content (none unavailable), every figure loads; the loop finds an effect."""
+    from reports.cli import main
+    from reports.report import REPORT_NAME
+    assert main(["demo", str(tmp_path / "demo"), "--quiet"]) == 0
+    text = capsys.readouterr().out
+    status = dict(line.split() for line in text.splitlines()
+                  if line.startswith("  ") and len(line.split()) == 2)
+    assert set(status) == {"inventory", "damper", "drilloff", "cuttings", "acoustic", "dem",
+                           "validation", "provenance"}, text
+    assert all(v in ("ok", "partial") for v in status.values()), status
+
+    from types import SimpleNamespace
+    out = tmp_path / "demo" / "report"
+    # what _assert_rendered needs of a ReportResult
+    result = SimpleNamespace(figures=sorted(out.glob("figures/*.png")), sections=list(status))
+    _assert_rendered(render_check(out / REPORT_NAME, tmp_path), result)
+    html = (out / REPORT_NAME).read_text(encoding="utf-8")
+    assert "cached DEM sweep shipped with bitrock" in html
+    import pandas as pd
+    it = pd.read_csv(out / "tables" / "loop_iterations.csv")
+    found = it.dropna(subset=["rmse_after"])  # iterations that added an effect
+    assert len(found) and (found["rmse_after"] < found["rmse_before"]).all()
+    import inspect
+
+    from labdata.cli import run_demo
+    if "effects" in inspect.signature(run_demo).parameters:
+        # the demo campaign carries bit_wear (reports.commands.DEMO_EFFECTS): found
+        assert "bit_wear" in set(found.loc[found["loop"] == "loop_drilloff", "effect"])

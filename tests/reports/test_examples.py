@@ -23,6 +23,13 @@ def test_there_are_examples():
 def test_example_runs(script, small_campaign, tmp_path, capsys, monkeypatch):
     monkeypatch.chdir(tmp_path)
     main = runpy.run_path(str(script))["main"]
-    assert main([str(small_campaign), str(tmp_path / "out")]) == 0
+    args = [str(small_campaign), str(tmp_path / "out")]
+    if script.name == "04_dem_vs_lab.py":
+        from importlib import resources
+        if not resources.files("dem").joinpath("data/lab_sweep.csv").is_file():
+            # before the cached sweep is shipped: the same columns, synthetic values
+            from .synthetic_dem import write_sweep
+            args.append(str(write_sweep(tmp_path / "sweep.csv")))
+    assert main(args) == 0
     out = capsys.readouterr().out
     assert len(out.splitlines()) >= 5, out

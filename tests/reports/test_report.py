@@ -66,14 +66,17 @@ def test_key_results_at_the_top(full_report, small_campaign):
 
 
 def test_unavailable_sections_say_why(full_report):
+    # the small campaign has 3 drill-off steps per setting: too few for the loop
     r = full_report
-    assert r.status["dem"] == "unavailable"
-    dem = next(s for s in r.sections if s.key == "dem")
-    assert "no DEM predictions" in dem.reason
-    assert any("no DEM predictions" in g for g in r.gaps)
+    assert r.status["validation"] == "unavailable"
+    val = next(s for s in r.sections if s.key == "validation")
+    assert "no loop could run" in val.reason
+    assert any("no loop could run" in g for g in r.gaps)
     html = r.html.read_text(encoding="utf-8")
     assert "What this report could not show" in html
-    assert "Not available: no DEM predictions" in html
+    import html as html_mod
+    for gap in val.gaps:  # every reason is shown in the section itself
+        assert html_mod.escape(f"Not available: {gap}") in html, gap
 
 
 def test_tables_hold_the_analyses(full_report, small_campaign):
@@ -224,8 +227,15 @@ def test_a_folder_without_records_still_gives_a_report(tmp_path):
     (camp / "notes.md").write_text("not a lab file")
     r = build_report(camp, tmp_path / "out", progress=False)
     assert r.status["inventory"] == "ok" and r.status["provenance"] == "ok"
-    for key in ("damper", "drilloff", "cuttings", "acoustic", "dem", "validation"):
+    for key in ("damper", "drilloff", "cuttings", "acoustic", "validation"):
         assert r.status[key] == "unavailable", key
+    # the DEM section still shows the DEM results (the shipped sweep), with nothing to
+    # compare them with
+    from reports.sections.dem import shipped_table_bytes
+    if shipped_table_bytes() is not None:
+        assert r.status["dem"] == "partial"
+        assert "DEM predictions vs measured ROP: no measured drill-off steps to compare the " \
+               "DEM predictions with" in r.gaps
     assert "Drill-off tests: no drill-off log in the campaign" in r.gaps
     assert len(r.gaps) == len(set(r.gaps))
     assert pd.read_csv(r.tables["skipped_files"])["file"].tolist() == ["notes.md"]
