@@ -41,7 +41,9 @@ from scipy.interpolate import make_interp_spline
 
 from labdata.errors import InputError
 
-from .lsq import batched_lstsq, lstsq
+from .lsq import batched_lstsq, lstsq, range_lstsq, solve_normal
+from .numba_kernels import (chirp_normal_equations, drift_normal_equations, filtfilt_odd,
+                            harmonic_normal_equations, solve_small)
 
 __all__ = ["Conditioned", "condition", "estimate_frequency", "velocity_from_displacement",
            "acceleration_from_displacement", "lowpass_sos", "check_clipping",
@@ -249,8 +251,7 @@ def _butter_lowpass(order, cutoff_hz, sample_rate_hz):
     sections are written directly with scipy's pairing (conjugates averaged as
     ``_cplxreal`` does, the pair nearest the unit circle last, the gain in the first).
     """
-    z, p, k = signal.butter(order, cutoff_hz, btype="lowpass", fs=sample_rate_hz,
-                            output="zpk")
+    z, p, k = _butter_zpk(order, cutoff_hz, sample_rate_hz)
     pos, neg = p[p.imag > 0], p[p.imag < 0]
     if order % 2 or not np.all(z == -1) or len(pos) != order // 2 or len(neg) != order // 2:
         sos = signal.zpk2sos(z, p, k)
@@ -268,6 +269,33 @@ def _butter_lowpass(order, cutoff_hz, sample_rate_hz):
     sos[0, :3] = sos[0, :3] * float(np.real(k))
     sos.setflags(write=False)
     return sos
+
+
+def _butter_zpk(order, cutoff_hz, sample_rate_hz):
+    """``scipy.signal.butter(order, cutoff_hz, fs=sample_rate_hz, output="zpk")``, the same
+    operations (prototype poles, pre-warped cut-off, bilinear transform) without scipy's
+    per-call validation and array-API dispatch, which cost more than the arithmetic."""
+    wn = np.asarray(cutoff_hz, dtype=np.float64) / (sample_rate_hz / 2)
+    if not 0 < wn < 1:
+        return signal.butter(order, cutoff_hz, btype="lowpass", fs=sample_rate_hz,
+                             output="zpk")
+    warped = float(2 * 2.0 * np.tan(np.pi * wn / 2.0))
+    p = warped * _butter_prototype(order)
+    k = 1.0 * warped**order
+    fs2 = 2.0 * 2.0
+    p_z = (fs2 + p) / (fs2 - p)
+    z_z = np.concatenate((np.zeros(0), -np.ones(order)))
+    k_z = k * np.real(np.prod(fs2 - np.zeros(0)) / np.prod(fs2 - p))
+    return z_z, p_z, k_z
+
+
+@lru_cache(maxsize=16)
+def _butter_prototype(order):
+    """Poles of the analog Butterworth prototype (`scipy.signal.buttap`)."""
+    m = np.arange(-order + 1, order, 2, dtype=np.float64)
+    p = -np.exp(1j * np.pi * m / (2 * order))
+    p.setflags(write=False)
+    return p
 
 
 @lru_cache(maxsize=64)
@@ -316,25 +344,44 @@ def zero_phase_filter(sos, data, sample_rate_hz, frequency_hz):
     pad = min(int(0.5 * sample_rate_hz / frequency_hz), data.shape[0] - 1)
     sos = np.asarray(sos, float)
     data = np.asarray(data, float)
-    if sos.ndim != 2 or sos.shape[1] != 6 or data.ndim not in (1, 2) or pad < 1:
+    if sos.shape != (2, 6) or data.ndim not in (1, 2) or pad < 1:
         return signal.sosfiltfilt(sos, data, axis=0, padtype="odd", padlen=pad)
-    # scipy.signal.sosfiltfilt(sos, data, axis=0, padtype="odd", padlen=pad), step by step,
-    # with the filter's initial state cached per design (``sosfilt_zi`` solves a linear
-    # system on every call) and the channels laid out along the last axis, as sosfilt
-    # wants them: the same arithmetic, without the per-call set-up.
-    x = data.T  # (channels, samples) or (samples,)
-    ext = np.concatenate((2 * x[..., :1] - x[..., pad:0:-1], x,
-                          2 * x[..., -1:] - x[..., -2:-(pad + 2):-1]), axis=-1)
+    # scipy.signal.sosfiltfilt(sos, data, axis=0, padtype="odd", padlen=pad), the same
+    # arithmetic in one compiled pass over all channels (see damper.numba_kernels), with the
+    # filter's initial state cached per design (``sosfilt_zi`` solves a linear system on
+    # every call)
     zi = _sosfilt_zi(sos.tobytes(), sos.shape[0])
-    zi = zi.reshape((sos.shape[0],) + (1,) * (x.ndim - 1) + (2,))
-    y, _ = signal.sosfilt(sos, ext, axis=-1, zi=zi * ext[..., :1])
-    y, _ = signal.sosfilt(sos, y[..., ::-1], axis=-1, zi=zi * y[..., -1:])
-    return y[..., ::-1][..., pad:-pad].T
+    cols = np.ascontiguousarray(data if data.ndim == 2 else data[:, None])
+    out = filtfilt_odd(np.ascontiguousarray(sos), cols, pad, zi)
+    return out if data.ndim == 2 else out[:, 0]
 
 
 @lru_cache(maxsize=256)
 def _sosfilt_zi(sos_bytes, n_sections):
-    zi = signal.sosfilt_zi(np.frombuffer(sos_bytes, float).reshape(n_sections, 6))
+    """``scipy.signal.sosfilt_zi(sos)``, bit for bit, with one batched solve.
+
+    Per section, ``lfilter_zi`` solves ``(I - A) zi = B`` with ``I - A = [[1 + a1, -1],
+    [a2, 1]]`` (companion matrix of ``[1, a1, a2]``) and ``B = b[1:] - a[1:] b0``; each
+    section's state is scaled by the DC gains ``sum(b)/sum(a)`` of the sections before it.
+    A stacked `numpy.linalg.solve` runs the same LAPACK solve per section.
+    """
+    sos = np.frombuffer(sos_bytes, float).reshape(n_sections, 6)
+    b, a = sos[:, :3], sos[:, 3:]
+    if not np.all(a[:, 0] == 1.0):
+        zi = signal.sosfilt_zi(sos)
+        zi.setflags(write=False)
+        return zi
+    i_minus_a = np.empty((n_sections, 2, 2))
+    i_minus_a[:, 0, 0] = 1.0 - (-a[:, 1])
+    i_minus_a[:, 0, 1] = -1.0
+    i_minus_a[:, 1, 0] = 0.0 - (-a[:, 2])
+    i_minus_a[:, 1, 1] = 1.0
+    rhs = b[:, 1:] - a[:, 1:] * b[:, :1]
+    zi = np.linalg.solve(i_minus_a, rhs[:, :, None])[:, :, 0]
+    scale = 1.0
+    for s in range(n_sections):
+        zi[s] = scale * zi[s]
+        scale *= ((b[s, 0] + b[s, 1]) + b[s, 2]) / ((a[s, 0] + a[s, 1]) + a[s, 2])
     zi.setflags(write=False)
     return zi
 
@@ -655,7 +702,18 @@ def condition(time_s, displacement_mm, force_kN, *, frequency_hz=None, velocity_
     # (an all-True mask would only copy the arrays: the same values either way)
     whole = bool(valid.all())
     tv, xv, fv = (t, x, f) if whole else (t[valid], x[valid], f[valid])
-    f_est, x_amp, x_res = estimate_frequency(tv, xv)
+    ok = np.flatnonzero(valid)
+    if whole or ok[-1] - ok[0] + 1 == len(ok):
+        f_est, x_amp, x_res = estimate_frequency(tv, xv)
+    else:
+        # gaps inside the record: the spectral estimate needs a uniform grid (dropping the
+        # gap samples makes the phase jump at every gap and smears the peak until the drive
+        # looks like noise), so each gap is bridged by a straight line between its valid
+        # neighbours, which stays within the data however long the gap (a cubic bridge
+        # over a long gap can swing far outside it)
+        span_ok = slice(ok[0], ok[-1] + 1)
+        tg = t[span_ok]
+        f_est, x_amp, x_res = estimate_frequency(tg, np.interp(tg, t[valid], x[valid]))
     if x_amp < 1e-4 or x_amp < 3.0 * x_res:
         raise InputError(f"{name}: displacement_mm shows no drive motion: the strongest "
                          f"sinusoid ({f_est:.3g} Hz) has amplitude {x_amp:.3g} mm against "
@@ -715,10 +773,15 @@ def condition(time_s, displacement_mm, force_kN, *, frequency_hz=None, velocity_
 
     # --- drift: quadratic trend fitted jointly with the drive sinusoid --------------------
     u = tc / span
-    design = np.column_stack([np.ones_like(u), u, u**2, np.cos(omega * tc), np.sin(omega * tc)])
-    sig = np.column_stack([xf, ff] + ([vf] if v_in is not None else []))
-    coef = lstsq(design, sig) if valid.all() else lstsq(design[valid], sig[valid])
-    trend = design[:, :3] @ coef[:3]
+    cos_d, sin_d = np.cos(omega * tc), np.sin(omega * tc)
+    sig = [xf, ff] + ([vf] if v_in is not None else [])
+    if valid.all():  # lstsq of sig on [1, u, u^2, cos, sin], the normal equations in one pass
+        coef = solve_normal(*drift_normal_equations(u, cos_d, sin_d, np.stack(sig)))
+    else:
+        design = np.column_stack([np.ones_like(u), u, u * u, cos_d, sin_d])
+        coef = lstsq(design[valid], np.column_stack(sig)[valid])
+    uu = u * u
+    trend = coef[0] + u[:, None] * coef[1] + uu[:, None] * coef[2]
     xf, ff = xf - trend[:, 0], ff - trend[:, 1]
     cx = coef[:3, 0]
     if v_in is not None:
@@ -736,9 +799,9 @@ def condition(time_s, displacement_mm, force_kN, *, frequency_hz=None, velocity_
                       else (cx[1] + 2 * cx[2] * uf) / span))
 
     # --- whole cycles from displacement maximum to maximum -------------------------------
-    # the drift design's sinusoid columns are cos/sin(omega tc) at this omega: shared
+    # the drift fit's sinusoid columns are cos/sin(omega tc) at this omega: shared
     bounds, amps, dropped, phase = _select_cycles(xf, tc, omega, valid, fs, name, min_cycles,
-                                                  trig=(design[:, 3], design[:, 4]))
+                                                  trig=(cos_d, sin_d))
     # refine the frequency on the steady cycles only (the ramp biases a whole-record fit)
     sl = slice(bounds[0, 0], bounds[-1, 1])
     omega = _refine_omega(tc[sl], xf[sl], valid[sl], omega)
@@ -754,14 +817,13 @@ def condition(time_s, displacement_mm, force_kN, *, frequency_hz=None, velocity_
                          f"the start-up transient, gaps and filter edges (need at least "
                          f"{min_cycles}; record holds {cycles_total:.1f} cycles)")
     # static force and position: trend plus residual mean over the kept whole cycles
-    kept, _ = cycle_samples(bounds)
+    kept, labels = cycle_samples(bounds)
+    kept.setflags(write=False)
+    labels.setflags(write=False)
     trend_kept = trend[kept]
     # (per-cycle constant of a [1, cos, sin] fit: a plain sample mean over a cycle of
     # non-integer length carries a fraction of the sinusoid)
-    labels = np.repeat(np.arange(len(bounds)), bounds[:, 1] - bounds[:, 0])
-    cth, sth = trig[1][kept], trig[2][kept]
-    cycle_fit = batched_lstsq((1.0, cth, sth), (xf[kept], ff[kept]), labels,
-                              len(bounds))
+    cycle_fit = range_lstsq((1.0, trig[1], trig[2]), (xf, ff), bounds)
     const = [c[:, 0] for c in cycle_fit]
     shared = 2 * np.pi * f_est == omega  # Conditioned.omega recomputes it from f_est
     mean_x = float(trend_kept[:, 0].mean() + const[0].mean())
@@ -777,7 +839,8 @@ def condition(time_s, displacement_mm, force_kN, *, frequency_hz=None, velocity_
                        channel_skew_s=skew, fixture_mass_kg=float(fixture_mass_kg or 0.0),
                        dropped_cycles=dropped, steps=steps, name=name,
                        _trig=trig if shared else None,
-                       _cycle_fit=(*cycle_fit, xf, ff, bounds) if shared else None)
+                       _cycle_fit=(*cycle_fit, xf, ff, bounds) if shared else None,
+                       _cycle_index=(bounds, (kept, labels)))
 
 
 def _trend_v_full(coef, u, span):
@@ -791,10 +854,10 @@ def _refine_omega(t, x, valid, omega, iterations=2):
         t, x = t[valid], x[valid]
     t = t - t.mean()
     u = t / max(float(np.ptp(t)), 1e-12)
-    one = np.ones_like(t)
     for _ in range(iterations):
         c, s = np.cos(omega * t), np.sin(omega * t)
-        coef = lstsq(np.column_stack([c, s, t * c, t * s, one, u, u * u]), x)
+        # lstsq of x on [c, s, t c, t s, 1, u, u^2], its normal equations summed in one pass
+        coef = solve_normal(*chirp_normal_equations(c, s, t, u, x))
         a, b, cc, dd = coef[:4]
         omega += (cc * b - dd * a) / (a * a + b * b)
     return float(omega)
@@ -804,14 +867,20 @@ def _select_cycles(xf, tc, omega, valid, fs, name, min_cycles, span=None, trig=N
     # the drive phase from the steady span only: the start-up ramp's envelope biases it
     # (``trig``: cos and sin of ``omega * tc`` on every sample, when the caller has them;
     # trig functions act element by element, so subsets of them are the same numbers)
-    use = valid.copy()
-    if span is not None:
-        use[:span.start] = False
-        use[span.stop:] = False
     if trig is None:
         trig = (np.cos(omega * tc), np.sin(omega * tc))
-    c, s = trig[0][use], trig[1][use]
-    a_c, b_s = lstsq(np.column_stack([c, s, np.ones_like(c)]), xf[use])[:2]
+    lo, hi = (0, len(tc)) if span is None else (span.start, span.stop)
+    if bool(valid[lo:hi].all()):
+        # a contiguous stretch: its [1, cos, sin] normal equations summed in place
+        g, r = harmonic_normal_equations(np.array([[lo, hi]], dtype=np.int64), trig[0],
+                                         trig[1], xf[None, :])
+        a_c, b_s = solve_small(g, r)[0, 1:, 0]
+    else:
+        use = valid.copy()
+        use[:lo] = False
+        use[hi:] = False
+        c, s = trig[0][use], trig[1][use]
+        a_c, b_s = lstsq(np.column_stack([c, s, np.ones_like(c)]), xf[use])[:2]
     phase = float(np.arctan2(b_s, a_c))  # x ~ A cos(w tc - phase)
     k0 = int(np.ceil((omega * tc[0] - phase) / (2 * np.pi)))
     k1 = int(np.floor((omega * tc[-1] - phase) / (2 * np.pi)))
@@ -850,10 +919,10 @@ def _select_cycles(xf, tc, omega, valid, fs, name, min_cycles, span=None, trig=N
 
 
 def _cycle_amplitudes(x, tc, omega, bounds, trig=None):
-    idx, labels = cycle_samples(bounds)
     if trig is None:
+        idx, labels = cycle_samples(bounds)
         c, s = np.cos(omega * tc[idx]), np.sin(omega * tc[idx])
-    else:
-        c, s = trig[0][idx], trig[1][idx]
-    coef = batched_lstsq((1.0, c, s), x[idx], labels, len(bounds))
+        coef = batched_lstsq((1.0, c, s), x[idx], labels, len(bounds))
+    else:  # the same sums, read in place
+        coef = range_lstsq((1.0, trig[0], trig[1]), x, bounds)
     return np.hypot(coef[:, 1], coef[:, 2])

@@ -40,6 +40,7 @@ import pandas as pd
 
 from .conditioning import Conditioned
 from .lsq import lstsq
+from .numba_kernels import column_std
 from .ols import cluster_ols
 
 __all__ = ["Diagnostic", "force_distortion", "restoring_force", "coulomb_friction",
@@ -102,17 +103,15 @@ def _column_std(a):
     """``a.std(axis=0)`` of a C-ordered 2-D array, bit for bit, several times faster.
 
     numpy reduces axis 0 of a C-ordered array row by row, i.e. sums each column strictly in
-    order, with a slow inner loop of length ``k``; a running sum (`numpy.cumsum`) over the
-    contiguous columns adds in the same order. The rest is `numpy.var`'s arithmetic.
+    order, with a slow inner loop of length ``k``; a running sum down each column adds in
+    the same order. The rest is `numpy.var`'s arithmetic.
     """
     # (one column is contiguous: numpy then sums pairwise, so it keeps its own path)
     if a.ndim != 2 or a.shape[1] < 2 or not a.flags.c_contiguous or a.shape[0] == 0 \
             or a.dtype != np.float64:
         return a.std(axis=0)
-    n = a.shape[0]
-    cols = np.ascontiguousarray(a.T)
-    d = cols - (np.cumsum(cols, axis=1)[:, -1] / n)[:, None]
-    return np.sqrt(np.cumsum(d * d, axis=1)[:, -1] / n)
+    # (the two running sums, strictly in row order, compiled: damper.numba_kernels)
+    return column_std(a)
 
 
 def force_distortion(cond: Conditioned, harmonics=5) -> Diagnostic:

@@ -47,6 +47,7 @@ from scipy import stats
 
 from .conditioning import Conditioned
 from .lsq import batched_lstsq
+from .numba_kernels import label_sums, solve_small
 from .ols import cluster_ols
 
 __all__ = ["Estimate", "slope_method", "energy_ellipse", "harmonic_method",
@@ -209,6 +210,13 @@ def cycle_interval(values, confidence=CONFIDENCE):
     return m, (m - half, m + half), n - 1
 
 
+_MOMENT_KEYS = (("x", None), ("f", None), ("v", None), ("x", "x"), ("f", "x"), ("v", "v"),
+                ("f", "v"), ("v", "x"))
+_CHANNEL_ROW = {"x": 0, "f": 1, "v": 2}
+_MOMENT_PAIRS = np.array([(_CHANNEL_ROW[a], -1 if b is None else _CHANNEL_ROW[b])
+                          for a, b in _MOMENT_KEYS] + [(-1, -1)], dtype=np.int64)
+
+
 class _Cycles:
     """Per-cycle sums over the kept cycles of a conditioned record."""
 
@@ -222,8 +230,12 @@ class _Cycles:
         self.theta = cond.theta[self.idx]
         self.cos = cond.cos_theta[self.idx]
         self.sin = cond.sin_theta[self.idx]
-        self.count = np.bincount(self.labels, minlength=self.n).astype(float)
-        self._moments = {}
+        # the sums the slope, energy and joint estimators share, all in one pass (the same
+        # numbers as one np.bincount per product, see damper.numba_kernels.label_sums)
+        sums = label_sums(self.labels, np.stack([self.x, self.f, self.v]), _MOMENT_PAIRS,
+                          self.n)
+        self.count = sums[:, -1]
+        self._moments = {key: sums[:, j] for j, key in enumerate(_MOMENT_KEYS)}
 
     def moment(self, a, b=None):
         """Per-cycle sum of channel ``a`` (``"x"``, ``"f"`` or ``"v"``), or of ``a * b``.
@@ -329,24 +341,32 @@ def energy_ellipse(cond: Conditioned, half_window_deg=45.0, _cyc=None) -> Estima
     g0 = ffull[i] - kk * xfull[i]
     g1 = ffull[i + 1] - kk * xfull[i + 1]
     terms = 0.5 * (g0 + g1) * (xfull[i + 1] - xfull[i])
-    # trapezoid of sampled sinusoids: W_trap = W sin(w dt)/(w dt) exactly (midpoint average
-    # times forward difference), divided out
-    wdt = cond.omega / cond.sample_rate_hz
-    w_d = cyc.sum(terms) * (wdt / np.sin(wdt))              # kN mm = J
-    amp = cond.cycle_amplitude_mm
-    c = w_d / (np.pi * cond.omega * amp**2) * _KN_S_TO_N_S
     psi = np.mod(cyc.theta - cond.phase_rad + np.pi, 2 * np.pi) - np.pi  # 0 at x maxima
     win = np.deg2rad(half_window_deg)
     # Hann weights: a hard window edge catches an unequal number of samples on the two sides
     # of a turning point, and the velocity there (C w X sin(W) per sample) leaks into K
     w_top = _hann_window(psi, win)
     w_bot = _hann_window(np.abs(psi) - np.pi, win)
-    stop, sbot = cyc.sum(w_top), cyc.sum(w_bot)
-    ftop, fbot = cyc.sum(w_top * cyc.f) / stop, cyc.sum(w_bot * cyc.f) / sbot
-    xtop, xbot = cyc.sum(w_top * cyc.x) / stop, cyc.sum(w_bot * cyc.x) / sbot
+    # the seven per-cycle sums in one pass (each the number cyc.sum(a * b) gives)
+    sums = label_sums(cyc.labels, np.stack([terms, w_top, w_bot, cyc.f, cyc.x]),
+                      _ENERGY_PAIRS, cyc.n)
+    loop, stop, sbot, sftop, sfbot, sxtop, sxbot = sums.T
+    # trapezoid of sampled sinusoids: W_trap = W sin(w dt)/(w dt) exactly (midpoint average
+    # times forward difference), divided out
+    wdt = cond.omega / cond.sample_rate_hz
+    w_d = loop * (wdt / np.sin(wdt))              # kN mm = J
+    amp = cond.cycle_amplitude_mm
+    c = w_d / (np.pi * cond.omega * amp**2) * _KN_S_TO_N_S
+    ftop, fbot = sftop / stop, sfbot / sbot
+    xtop, xbot = sxtop / stop, sxbot / sbot
     k = (ftop - fbot) / (xtop - xbot)
     return _per_cycle_estimate("energy", cyc, k, c, _CYCLE_NOTE,
                                energy_J=w_d, amplitude_mm=amp)
+
+
+# rows of the stack [terms, w_top, w_bot, f, x]: loop area, window weights, weighted f and x
+_ENERGY_PAIRS = np.array([(0, -1), (1, -1), (2, -1), (1, 3), (2, 3), (1, 4), (2, 4)],
+                         dtype=np.int64)
 
 
 def _hann_window(p, win):
@@ -499,7 +519,7 @@ def _per_cycle_joint(cyc):
     g[:, 2, 2] = m("v", "v")
     r = np.empty((cyc.n, 3, 1))
     r[:, 0, 0], r[:, 1, 0], r[:, 2, 0] = m("f"), m("x", "f"), m("v", "f")
-    return np.linalg.solve(g, r)[..., 0]
+    return solve_small(g, r)[..., 0]  # the solver batched_lstsq uses
 
 
 def _cycles(cond, cyc):

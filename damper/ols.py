@@ -32,6 +32,8 @@ from functools import lru_cache
 import numpy as np
 from scipy import special, stats
 
+from .numba_kernels import group_score_sums
+
 __all__ = ["ClusterOLS", "cluster_ols", "statsmodels_cluster_ols"]
 
 
@@ -108,24 +110,30 @@ def cluster_ols(y, design, groups) -> ClusterOLS:
     y = np.asarray(y, float)
     design = np.asarray(design, float)
     groups = np.asarray(groups)
-    scale = np.sqrt(np.einsum("ij,ij->j", design, design))
+    # column scaling applied to the Gram matrix rather than to a copy of the design: the
+    # same scaled system (up to rounding), one pass over the data less
+    gram = design.T @ design
+    scale = np.sqrt(np.diagonal(gram)).copy()
     scale[scale == 0] = 1.0
-    a = design / scale
-    gram_inv = np.linalg.inv(a.T @ a)
-    coef = gram_inv @ (a.T @ y)
-    resid = y - a @ coef
-    coef = coef + gram_inv @ (a.T @ resid)  # one refinement step: QR-level accuracy
-    resid = y - a @ coef
+    gram_inv = np.linalg.inv(gram / np.multiply.outer(scale, scale))
+    coef = gram_inv @ ((design.T @ y) / scale)
+    resid = y - design @ (coef / scale)
+    coef = coef + gram_inv @ ((design.T @ resid) / scale)  # one refinement step: QR accuracy
     params = coef / scale
-    normalized_cov = gram_inv / np.outer(scale, scale)
+    resid = y - design @ params
+    normalized_cov = gram_inv / np.multiply.outer(scale, scale)
     n_groups = int(groups.max()) + 1 if len(groups) else 0
-    # scores laid out one regressor per row: bincount reads them without a strided copy
-    # (the products are the same numbers as ``design * resid[:, None]``)
-    scores = np.multiply(design.T, resid, order="C")
-    sums = np.empty((n_groups, design.shape[1]))
-    for j in range(design.shape[1]):
-        sums[:, j] = np.bincount(groups, scores[j], minlength=n_groups)
-    n_groups = int(np.count_nonzero(np.bincount(groups, minlength=n_groups)))
+    # cluster score sums s_g in one pass (the numbers np.bincount(groups, design[:, j] *
+    # resid) gives column by column); a cluster label with no rows does not count
+    if groups.dtype.kind in "iu" and len(groups) and groups.min() >= 0:
+        sums, counts = group_score_sums(groups, np.ascontiguousarray(design), resid, n_groups)
+    else:
+        scores = np.multiply(design.T, resid, order="C")
+        sums = np.empty((n_groups, design.shape[1]))
+        for j in range(design.shape[1]):
+            sums[:, j] = np.bincount(groups, scores[j], minlength=n_groups)
+        counts = np.bincount(groups, minlength=n_groups)
+    n_groups = int(np.count_nonzero(counts))
     meat = sums.T @ sums
     n, k = design.shape
     cov = normalized_cov @ meat @ normalized_cov.T

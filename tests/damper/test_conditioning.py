@@ -112,6 +112,21 @@ def test_dropouts_marked_and_cycles_skipped():
     _check(a, truth)
 
 
+@pytest.mark.parametrize("f", [4.5, 14.0, 19.0])
+def test_dropouts_do_not_hide_the_drive_from_the_frequency_estimate(f):
+    # three lost blocks inside a 60-cycle record: dropping the gap samples before the
+    # spectral estimate made the phase jump at each gap, and most such records were
+    # rejected as "no drive motion"; over the gaps the uniform grid's bridge stands in
+    for seed in range(2):
+        rec, truth = simulate_actuator_test(LinearElement(7.5, 11.7), f, 1.0, 5.0,
+                                            rig=replace(Rig(), dropout_blocks=3),
+                                            rng=np.random.default_rng(seed), n_cycles=60)
+        assert truth["samples_dropped"] > 0
+        a = analyze_record(rec)
+        assert not a.conditioned.valid.all()
+        _check(a, truth)
+
+
 def test_nan_samples_are_a_gap_not_a_number():
     rec, truth = simulate_actuator_test(LinearElement(5.0, 20.0), 7.0, 1.0, 5.0,
                                         rng=np.random.default_rng(6))
