@@ -28,6 +28,16 @@ an engine is configured. The result, :class:`Specimen`, is plain arrays plus the
 settings and seed that made them; ``Specimen.to_npz``/``from_npz`` store it
 without pickle so a calibrated specimen is reused, not rebuilt.
 
+*Graded specimens* (``fine_layer_m > 0``, ``fine_factor = k > 1``): the top layer
+of thickness ``h_f`` (a cutting zone) gets radii drawn in ``[R_min/k, ratio
+R_min/k]`` for ``(1 - n) W h_f`` of solid area, the body below the usual ones; each
+particle is placed in its own layer at step 1 and the whole assembly is then
+grown, stressed, cleared of floaters and bonded together in the one vessel, so
+the interface is packed and bonded like the bulk (no wall between the layers).
+The time step and the equilibration budget follow the fine particles. Fine
+particles 3x smaller than the coarse ones cannot pass through the pores of the
+body (the largest disk in the throat of three touching disks of radius R is 0.15 R).
+
 Porosity is the 2D porosity ``1 - (covered area)/(window area)``, measured in the
 interior window two largest radii in from the walls (the band along a wall is
 looser and layered; P&C measure in interior circles too). DOMAIN.md's 18 % is a
@@ -103,6 +113,12 @@ class GenesisSettings:
         Floater-elimination passes before giving up. [-]
     porosity_tolerance : float
         Largest accepted ``|achieved - target|`` porosity; genesis raises beyond. [-]
+    fine_layer_m : float
+        Thickness of a top layer (``y > H - fine_layer_m``) of finer particles, a
+        graded specimen (0: uniform). [m]
+    fine_factor : float
+        Coarse over fine radius, ``R_min / R_min,fine``, in the top layer; the fine
+        radii keep ``radius_ratio``. [-]
     """
 
     width_m: float = 25.0e-3
@@ -121,6 +137,8 @@ class GenesisSettings:
     equilibrium_ratio: float = 1.0e-3
     max_floater_passes: int = 20
     porosity_tolerance: float = 0.02
+    fine_layer_m: float = 0.0
+    fine_factor: float = 1.0
 
     def __post_init__(self):
         positive = ("width_m", "height_m", "r_min_m", "isotropic_stress_Pa",
@@ -143,6 +161,18 @@ class GenesisSettings:
         if self.min_contacts < 0 or self.bond_gap_rel < 0:
             raise DemError("GenesisSettings.min_contacts and bond_gap_rel must be >= 0, "
                            f"got {self.min_contacts!r}, {self.bond_gap_rel!r}")
+        if not (np.isfinite(self.fine_layer_m) and 0.0 <= self.fine_layer_m < self.height_m):
+            raise DemError(f"GenesisSettings.fine_layer_m must be in [0, height_m="
+                           f"{self.height_m}), got {self.fine_layer_m!r}")
+        if not (np.isfinite(self.fine_factor) and 1.0 <= self.fine_factor <= 10.0):
+            raise DemError(f"GenesisSettings.fine_factor must be in [1, 10], "
+                           f"got {self.fine_factor!r}")
+        if self.graded:
+            coarse_h = self.height_m - self.fine_layer_m
+            if min(self.fine_layer_m, coarse_h) < 4 * self.r_max_m:
+                raise DemError(f"graded specimen: fine layer {self.fine_layer_m} m and "
+                               f"coarse body {coarse_h} m must each be at least 4 coarse "
+                               f"diameters ({4 * self.r_max_m} m) thick")
         size = min(self.width_m, self.height_m) / (self.r_min_m * self.radius_ratio)
         if size < 8:
             raise DemError(f"vessel {self.width_m} m x {self.height_m} m is under 8 "
@@ -152,6 +182,16 @@ class GenesisSettings:
     def r_max_m(self) -> float:
         """Largest particle radius. [m]"""
         return self.r_min_m * self.radius_ratio
+
+    @property
+    def graded(self) -> bool:
+        """True for a specimen with a finer top layer. [-]"""
+        return self.fine_layer_m > 0 and self.fine_factor > 1.0
+
+    @property
+    def r_min_fine_m(self) -> float:
+        """Smallest radius of the fine top layer (``R_min`` if not graded). [m]"""
+        return self.r_min_m / self.fine_factor if self.graded else self.r_min_m
 
     def to_dict(self) -> dict:
         return dataclasses.asdict(self)
@@ -279,10 +319,11 @@ def _relax(x, y, vx, vy, r, m, W, H, kbb, kbw, dt, alpha, nsteps, grow, ratio_to
 
 
 @njit
-def _place_without_overlap(cand, r, W, H, placed_x, placed_y, n_placed, cell, ncx, ncy,
-                           head, nxt):
+def _place_without_overlap(cand, r, W, ylo, yhi, placed_x, placed_y, n_placed, cell, ncx,
+                           ncy, head, nxt):
     """Random sequential placement: accept a candidate centre if it overlaps nothing.
 
+    Particle ``i`` is placed in the band ``ylo[i] <= y <= yhi[i]`` (its layer).
     Returns the number of particles placed and candidates used.
     """
     n = r.shape[0]
@@ -290,7 +331,7 @@ def _place_without_overlap(cand, r, W, H, placed_x, placed_y, n_placed, cell, nc
     while n_placed < n and used < cand.shape[0]:
         i = n_placed
         px = r[i] + cand[used, 0] * (W - 2 * r[i])
-        py = r[i] + cand[used, 1] * (H - 2 * r[i])
+        py = ylo[i] + r[i] + cand[used, 1] * ((yhi[i] - ylo[i]) - 2 * r[i])
         used += 1
         cx = min(max(int(px / cell), 0), ncx - 1)
         cy = min(max(int(py / cell), 0), ncy - 1)
@@ -666,18 +707,33 @@ class Specimen:
 
 
 # --------------------------------------------------------------------------- genesis
-def _draw_radii(rng, s: GenesisSettings):
-    target_area = (1.0 - s.porosity) * s.width_m * s.height_m
-    mean_area = np.pi * (s.r_min_m ** 2) * (1 + s.radius_ratio + s.radius_ratio ** 2) / 3
+def _draw_layer(rng, s: GenesisSettings, r_min, height):
+    target_area = (1.0 - s.porosity) * s.width_m * height
+    mean_area = np.pi * (r_min ** 2) * (1 + s.radius_ratio + s.radius_ratio ** 2) / 3
     n_guess = int(target_area / mean_area * 1.2) + 16
-    radii = rng.uniform(s.r_min_m, s.r_max_m, size=n_guess)
+    radii = rng.uniform(r_min, r_min * s.radius_ratio, size=n_guess)
     n = int(np.searchsorted(np.cumsum(np.pi * radii ** 2), target_area)) + 1
     if n > n_guess:
         raise DemError("internal: radius draw too short")  # pragma: no cover
     return radii[:n]
 
 
-def _initial_placement(rng, r_half, s: GenesisSettings):
+def _draw_radii(rng, s: GenesisSettings):
+    """Radii and the y band each is placed in: the coarse body, then the fine layer."""
+    H = s.height_m
+    if not s.graded:
+        radii = _draw_layer(rng, s, s.r_min_m, H)
+        return radii, np.zeros(radii.size), np.full(radii.size, H)
+    y_split = H - s.fine_layer_m
+    coarse = _draw_layer(rng, s, s.r_min_m, y_split)
+    fine = _draw_layer(rng, s, s.r_min_fine_m, s.fine_layer_m)
+    radii = np.concatenate([coarse, fine])
+    ylo = np.concatenate([np.zeros(coarse.size), np.full(fine.size, y_split)])
+    yhi = np.concatenate([np.full(coarse.size, y_split), np.full(fine.size, H)])
+    return radii, ylo, yhi
+
+
+def _initial_placement(rng, r_half, s: GenesisSettings, ylo, yhi):
     n = r_half.shape[0]
     W, H = s.width_m, s.height_m
     cell = 2.0 * float(r_half.max())
@@ -689,8 +745,8 @@ def _initial_placement(rng, r_half, s: GenesisSettings):
     placed = 0
     for _ in range(200):
         cand = rng.random((4 * n, 2))
-        placed, _used = _place_without_overlap(cand, r_half, W, H, px, py, placed, cell,
-                                               ncx, ncy, head, nxt)
+        placed, _used = _place_without_overlap(cand, r_half, W, ylo, yhi, px, py, placed,
+                                               cell, ncx, ncy, head, nxt)
         if placed == n:
             return px, py
     raise DemError(f"could not place {n} particles without overlap in the "
@@ -740,10 +796,10 @@ def make_specimen(settings: GenesisSettings | None = None, seed: int = 0,
     t0 = time.perf_counter()
     rng = np.random.default_rng(int(seed))
     W, H, t = s.width_m, s.height_m, s.thickness_m
-    radii = _draw_radii(rng, s)
+    radii, ylo, yhi = _draw_radii(rng, s)
     n = radii.shape[0]
     r = 0.5 * radii
-    x, y = _initial_placement(rng, r, s)
+    x, y = _initial_placement(rng, r, s, ylo, yhi)
     vx, vy = np.zeros(n), np.zeros(n)
     m = s.density_kg_m3 * np.pi * radii ** 2 * t
     kbb = t * s.contact_modulus_Pa
@@ -773,7 +829,7 @@ def make_specimen(settings: GenesisSettings | None = None, seed: int = 0,
     phi = 1.0 - s.porosity
     gain = 0.5 * np.pi / (4.0 * phi * s.contact_modulus_Pa)
     sigma0 = s.isotropic_stress_Pa
-    max_cycles = 40 * int(np.ceil(max(W, H) / (2 * s.r_min_m))) * 20
+    max_cycles = 40 * int(np.ceil(max(W, H) / (2 * s.r_min_fine_m))) * 20
 
     def install_stress(max_rounds):
         sigma = np.nan
@@ -816,11 +872,16 @@ def make_specimen(settings: GenesisSettings | None = None, seed: int = 0,
     # 4. bonds at every pair within the gap tolerance
     pos = np.column_stack([x, y])
     bonds, _ = ball_contacts(pos, r, gap_tol)
-    info = {"porosity": porosity, "vessel_porosity": specimen_porosity(r, W, H), "isotropic_stress_Pa": float(sigma),
+    info = {"porosity": porosity, "vessel_porosity": specimen_porosity(r, W, H),
+            "isotropic_stress_Pa": float(sigma),
             "floaters_grown": int(n_grown), "floater_passes": int(passes),
             "cycles": int(cycles), "time_step_s": float(dt),
             "wall_time_s": time.perf_counter() - t0,
             "mean_coordination": 2.0 * bonds.shape[0] / n, "bond_gap_m": gap_tol,
             "shape": {"kind": "rectangle"}}
+    if s.graded:
+        # the fine layer as placed (particles may cross the interface a little)
+        info["n_fine"] = int(np.count_nonzero(ylo > 0))
+        info["fine_layer_m"] = float(s.fine_layer_m)
     return Specimen(pos, r.copy(), bonds, W, H, t, s.density_kg_m3, int(seed),
                     s.to_dict(), info)

@@ -1,26 +1,29 @@
-"""Build a `CuttingRun` from a parsed configuration (`dem.cutting.config`)."""
+"""Build a `CuttingRun` from a parsed configuration (`dem.cutting.config`).
+
+The specimen is one of the shipped ones, chosen by ``[specimen] name``
+(`SPECIMENS`, from `dem.cutting.specimens`; default ``"ledgerwood_seed0"``).
+"""
 from __future__ import annotations
 
 import dataclasses
-from importlib import resources
 
 import numpy as np
 
 from ..calibration import build_state
 from ..errors import DemError
-from ..genesis import Specimen
 from ..materials import calibrated_ledgerwood
 from ..params import DampingParams
 from .cleaning import Cleaning
 from .environment import Cutter, CuttingRun
 from .outputs import CUTTER_LAYOUTS
+from .specimens import SPECIMENS, load_specimen
 from .tool import PvardTool, RigidTool
 
-__all__ = ["build_run", "shipped_specimen"]
+__all__ = ["build_run", "shipped_specimen", "SPECIMENS"]
 
 
-def shipped_specimen(cutter_width_m=1.0, layer_m=None):
-    """The shipped calibrated Ledgerwood specimen (seed 0) as a state.
+def shipped_specimen(cutter_width_m=1.0, layer_m=None, name="ledgerwood_seed0"):
+    """A shipped specimen with the calibrated Ledgerwood micro-parameters, as a state.
 
     Parameters
     ----------
@@ -28,6 +31,8 @@ def shipped_specimen(cutter_width_m=1.0, layer_m=None):
         Out-of-plane width Z given to the state (forces scale with it). [m]
     layer_m : float, optional
         Keep only the top layer of this thickness. [m]
+    name : str
+        Registered specimen (`SPECIMENS`). [-]
 
     Returns
     -------
@@ -35,13 +40,13 @@ def shipped_specimen(cutter_width_m=1.0, layer_m=None):
     material : dem.materials.Material
     """
     mat = calibrated_ledgerwood()
-    with resources.files("dem").joinpath("data/ledgerwood_specimen_seed0.npz").open("rb") as f:
-        sp = Specimen.from_npz(f)
+    sp = load_specimen(name)
     sp = dataclasses.replace(sp, thickness_m=float(cutter_width_m))
     st = build_state(sp, mat)
     if layer_m is not None:
         if not (0 < layer_m <= sp.height_m):
-            raise DemError(f"layer_mm={layer_m * 1e3!r} must be in (0, {sp.height_m * 1e3}]")
+            raise DemError(f"layer_mm={layer_m * 1e3!r} must be in (0, {sp.height_m * 1e3}] "
+                           f"(the height of specimen {name!r})")
         st = st.subset(st.y_m > sp.height_m - float(layer_m))
     return st, mat
 
@@ -57,7 +62,8 @@ def build_run(cfg):
     """
     spec, cut, r, tl, cl = (cfg["specimen"], cfg["cutter"], cfg["run"], cfg["tool"],
                             cfg["cleaning"])
-    st, mat = shipped_specimen(spec["cutter_width_mm"] * 1e-3, spec["layer_mm"] * 1e-3)
+    st, mat = shipped_specimen(spec["cutter_width_mm"] * 1e-3, spec["layer_mm"] * 1e-3,
+                               name=spec.get("name", "ledgerwood_seed0"))
     # a seed jitters the specimen's initial velocities only (the specimen is the shipped one)
     rng = np.random.default_rng(r["seed"])
     st.vx_m_s[:] = rng.normal(0.0, 1e-4, st.n)

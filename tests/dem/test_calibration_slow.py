@@ -40,3 +40,24 @@ def test_lac_du_bonnet_reproduces_potyondy_cundall_pfc2d_reduced_size():
     assert abs(table["ucs_MPa"].mean() * 1e6 / ref["ucs_Pa"] - 1) <= 0.20
     assert abs(table["youngs_modulus_GPa"].mean() * 1e9 / ref["youngs_modulus_Pa"] - 1) <= 0.20
     assert abs(np.mean(table["poisson_ratio"]) / ref["poisson_ratio"] - 1) <= 0.20
+
+
+def test_calibrated_micro_parameters_are_size_independent():
+    """The graded cutting specimen's fine layer reuses the coarse calibration: bond
+    strengths and moduli are stresses and the 2D contact stiffness t E_c does not
+    depend on the radius, so an all-fine specimen (radii and vessel 3x smaller, the
+    same particles across) must give the coarse specimen's UCS and E."""
+    from dem.cutting.specimens import load_specimen
+    from dem.genesis import GenesisSettings
+    from dem.materials import calibrated_ledgerwood
+
+    mat = calibrated_ledgerwood()
+    coarse = ucs_test(load_specimen("ledgerwood_seed0"), mat, strain_rate_per_s=1.0)
+    base = GenesisSettings()
+    fine = make_specimen(seed=0, width_m=base.width_m / 3, height_m=base.height_m / 3,
+                         r_min_m=base.r_min_m / 3)
+    res = ucs_test(fine, mat, strain_rate_per_s=1.0)
+    # a different packing of the same statistics: the seed-to-seed scatter of the
+    # calibration (UCS s.d. 7 %, E s.d. 1 %) bounds the difference
+    assert abs(res.peak_stress_Pa / coarse.peak_stress_Pa - 1) <= 0.15
+    assert abs(res.youngs_modulus_Pa / coarse.youngs_modulus_Pa - 1) <= 0.05

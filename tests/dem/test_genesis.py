@@ -207,3 +207,62 @@ def test_bad_arguments():
         make_specimen(seed=-1, **SMALL)
     with pytest.raises(DemError, match="porosity .* is outside"):
         make_specimen(seed=1, porosity=0.12, porosity_tolerance=0.01, **SMALL)
+
+
+# --------------------------------------------------------------------------- graded
+GRADED = dict(width_m=8e-3, height_m=8e-3, fine_layer_m=3e-3, fine_factor=2.0)
+
+
+@pytest.fixture(scope="module")
+def graded():
+    return make_specimen(seed=5, **GRADED)
+
+
+def test_graded_specimen_is_deterministic(graded):
+    again = make_specimen(seed=5, **GRADED)
+    np.testing.assert_array_equal(again.positions_m, graded.positions_m)
+    np.testing.assert_array_equal(again.radii_m, graded.radii_m)
+    assert again.sha256 == graded.sha256
+
+
+def test_graded_specimen_has_the_grading_asked_for(graded):
+    s = GenesisSettings(**GRADED)
+    assert s.r_min_fine_m == pytest.approx(0.175e-3)
+    y, r = graded.positions_m[:, 1], graded.radii_m
+    split = s.height_m - s.fine_layer_m
+    # away from the interface (one coarse diameter) each layer holds only its own sizes;
+    # floaters may grow past R_max (P&C), the others share one servo scale factor ~1
+    top = y > split + s.r_max_m
+    body = y < split - 2 * s.r_max_m
+    assert np.quantile(r[top], 0.97) <= 1.1 * s.r_min_fine_m * s.radius_ratio
+    assert r[top].min() >= 0.9 * s.r_min_fine_m
+    assert r[body].min() >= 0.9 * s.r_min_m
+    # counts from the porosity: N = (1 - n) W h / (pi E[r^2]), E[r^2] = R^2 (1+q+q^2)/3
+    q = s.radius_ratio
+    def expected(rmin, h):
+        return (1 - s.porosity) * s.width_m * h / (np.pi * rmin ** 2 * (1 + q + q * q) / 3)
+    n_fine = int(np.count_nonzero(r < 0.9 * s.r_min_m))
+    assert abs(n_fine - expected(s.r_min_fine_m, s.fine_layer_m)) < 0.1 * n_fine
+    assert graded.info["n_fine"] == pytest.approx(n_fine, rel=0.02)
+    n_coarse = graded.n_particles - n_fine
+    assert abs(n_coarse - expected(s.r_min_m, split)) < 0.2 * n_coarse
+    assert abs(graded.porosity - s.porosity) <= s.porosity_tolerance
+
+
+def test_graded_interface_is_bonded(graded):
+    s = GenesisSettings(**GRADED)
+    fine = graded.radii_m < 0.9 * s.r_min_m
+    b = graded.bonds
+    cross = np.count_nonzero(fine[b[:, 0]] != fine[b[:, 1]])
+    # a bonded interface: on the order of one bond per coarse diameter along it
+    assert cross >= 0.5 * s.width_m / (2 * s.r_max_m)
+
+
+@pytest.mark.parametrize("kw, match", [
+    ({"fine_layer_m": 9e-3}, "fine_layer_m must be in"),
+    ({"fine_factor": 0.5}, "fine_factor must be in"),
+    ({"fine_layer_m": 1e-3}, "must each be at least 4 coarse"),
+])
+def test_bad_graded_settings(kw, match):
+    with pytest.raises(DemError, match=match):
+        GenesisSettings(**{**GRADED, **kw})

@@ -1,0 +1,77 @@
+"""Registry of the specimens shipped for cutting runs, and how each was made.
+
+Each entry names a file under ``dem/data`` and the `dem.genesis` settings and seed
+that reproduce it bit for bit (``bench/make_specimens.py`` rebuilds them).
+The micro-parameters are those of the calibrated Ledgerwood material
+(`dem.materials.calibrated_ledgerwood`) throughout: parallel-bond strengths and
+the contact/bond moduli are stresses, and in 2D the contact stiffness
+``k = t E_c`` does not depend on the radius, so the bonded-particle model's
+macro-properties are, to first order, independent of particle size (Potyondy &
+Cundall 2004, §3.1: scale invariance at a fixed radius ratio and resolution).
+``bench/dem_cutting_study.py finesize`` checks it with a UCS test on an
+all-fine specimen.
+
+``ledgerwood_seed0``
+    The calibration's 25 mm x 50 mm seed-0 specimen, ``R_min`` 0.35 mm, ratio
+    1.8 (1349 disks).
+``ledgerwood_graded_seed0``
+    25 mm x 10 mm, graded: the top 4 mm (the cutting zone) with radii three
+    times finer (``R_min`` 0.117 mm, ratio 1.8), the coarse Ledgerwood body
+    below, packed and bonded together in one vessel, so the interface is bonded
+    like the bulk. A fixed-depth scratch of 0.5-2 mm is then 1.5-6 mean fine
+    diameters (0.33 mm) deep instead of 0.5-2 coarse ones.
+
+References
+----------
+Potyondy, D.O. and Cundall, P.A. (2004). A bonded-particle model for rock.
+Int. J. Rock Mech. Min. Sci. 41, 1329-1364. https://doi.org/10.1016/j.ijrmms.2004.09.011
+"""
+from __future__ import annotations
+
+from importlib import resources
+
+from ..errors import DemError
+from ..genesis import GenesisSettings, Specimen, make_specimen
+
+__all__ = ["SPECIMENS", "load_specimen", "regenerate_specimen", "specimen_settings"]
+
+#: name -> shipped file (under ``dem/data``), genesis overrides and seed
+SPECIMENS = {
+    "ledgerwood_seed0": {
+        "file": "ledgerwood_specimen_seed0.npz", "seed": 0, "settings": {},
+        "description": "calibrated Ledgerwood, 25 mm x 50 mm, R_min 0.35 mm"},
+    "ledgerwood_graded_seed0": {
+        "file": "ledgerwood_graded_seed0.npz", "seed": 0,
+        "settings": {"width_m": 25.0e-3, "height_m": 10.0e-3, "fine_layer_m": 4.0e-3,
+                     "fine_factor": 3.0},
+        "description": "graded Ledgerwood, 25 mm x 10 mm, top 4 mm with R_min 0.117 mm "
+                       "over a R_min 0.35 mm body"},
+}
+
+
+def _entry(name):
+    if name not in SPECIMENS:
+        raise DemError(f"specimen name={name!r} is not a shipped specimen; choose one of "
+                       f"{sorted(SPECIMENS)}")
+    return SPECIMENS[name]
+
+
+def specimen_settings(name) -> GenesisSettings:
+    """The `GenesisSettings` of a registered specimen (Ledgerwood micro-geometry)."""
+    return GenesisSettings(**_entry(name)["settings"])
+
+
+def regenerate_specimen(name) -> Specimen:
+    """Build a registered specimen again by genesis from its settings and seed."""
+    e = _entry(name)
+    return make_specimen(specimen_settings(name), seed=e["seed"])
+
+
+def load_specimen(name="ledgerwood_seed0") -> Specimen:
+    """The shipped specimen `name` (package data; its digest is checked on reading)."""
+    e = _entry(name)
+    ref = resources.files("dem").joinpath("data", e["file"])
+    if not ref.is_file():
+        raise DemError(f"{ref}: specimen {name!r} is not shipped; run bench/make_specimens.py")
+    with ref.open("rb") as f:
+        return Specimen.from_npz(f)
