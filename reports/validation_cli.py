@@ -21,22 +21,29 @@ INPUT is a CSV table (one row per measured item: drill-off steps, damper records
 anything) or a campaign folder (its drill-off logs are loaded with
 labdata.campaign.load_campaign and analysed step by step with labdata.analysis).
 
---model: 'rom' (the bit-rock reduced-order model; target rop_m_per_h), 'poly8'
-(the thesis 8-term surface in x = amplitude_mm, y = frequency_hz) or a
-statsmodels formula right-hand side such as 'x + y + I(x**2)'. Default: rom for a
-campaign or a table with wob_kN, else poly8.
+--model: 'rom' (the bit-rock reduced-order model; target rop_m_per_h), 'dem'
+(every step predicted by a surrogate fitted on a DEM sweep, --dem-sweep, default
+the shipped dem/data/lab_sweep.csv; no constant fitted on INPUT), 'poly8' (the
+thesis 8-term surface in x = amplitude_mm, y = frequency_hz) or a statsmodels
+formula right-hand side such as 'x + y + I(x**2)'. Default: rom for a campaign or
+a table with wob_kN, else poly8.
+
+--tool-law kc (rom): the tool factor is driven by the tool's measured K and C
+(columns tool_stiffness_N_m, tool_damping_N_s_m of INPUT and --calibration, or
+the stiffness_N_m / damping_N_s_m per compliance setting of --dem-sweep).
 
 JSON fields: target, conclusion, found (effects added, in order), n_rows,
 elapsed_s, model (the final model's laws or formula), settings (alpha, min_gain,
 correction, n_folds, confidence), error_initial / error_final (held-out rmse, mae,
 max with *_ci bootstrap intervals, target units), iterations: each with
-iteration, effect (null = nothing passed), kind, mechanism, change, p_value,
+iteration, effect (null = nothing passed), named ('A' or 'A or B' when the data
+cannot tell B from A), alternatives, kind, mechanism, change, p_value,
 p_adjusted (Holm or BH), cv_gain (relative held-out RMSE reduction on the working
 scale), size (parameter, estimate, ci_low, ci_high), error_before, error_after,
 candidates (every candidate's q, f_stat, p_value, p_adjusted, cv_rmse_work,
-cv_gain, applicable, reason, passed); final_sizes: each added effect's
-parameters refitted together in the final model (effect, parameter, estimate,
-ci_low, ci_high).
+cv_gain, cv_gain_low (bootstrap lower bound), applicable, reason, passed);
+final_sizes: each added effect's parameters refitted together in the final model
+(effect, parameter, estimate, ci_low, ci_high).
 """
 
 
@@ -80,9 +87,15 @@ def read_table_or_campaign(path, windows="detect") -> tuple[pd.DataFrame, str]:
 
 
 def loop_report(path, target=None, model=None, candidates=None, calibration=None,
-                alpha=0.05, min_gain=0.10, groups=None, seed=0):
-    """Run the loop on a file or folder and return ``(LoopResult, table)``."""
-    from .validation.loop import loop_drilloff, loop_surface
+                alpha=0.05, min_gain=0.10, groups=None, seed=0, dem_sweep=None, tool_law=None,
+                dem_law="power"):
+    """Run the loop on a file or folder and return ``(LoopResult, table)``.
+
+    ``dem_sweep``: a DEM sweep CSV (``--model dem``; for ``--tool-law kc`` its
+    tool columns give K and C per compliance setting); ``dem_law``: the
+    surrogate's depth-of-cut law (power, detournay or auto).
+    """
+    from .validation.loop import loop_dem, loop_drilloff, loop_surface
     table, kind = read_table_or_campaign(path)
     if model is None:
         model = "rom" if kind == "campaign" or "wob_kN" in table.columns else "poly8"
@@ -91,10 +104,29 @@ def loop_report(path, target=None, model=None, candidates=None, calibration=None
         if groups not in table.columns:
             raise InputError(f"--groups: column {groups!r} not in the table")
         kw["groups"] = groups
-    if model == "rom":
+    if model == "dem":
+        from .validation.dem_surrogate import default_sweep_path
+        if calibration:
+            raise InputError("--calibration applies to the rom model only (the dem model takes "
+                             "no constant from measured data)")
+        sweep = dem_sweep or default_sweep_path()
+        if not Path(sweep).is_file():
+            raise FileNotFoundError(f"{sweep}: no DEM sweep table (give --dem-sweep PATH, rows "
+                                    "of 'bitrock dem sweep')")
+        res = loop_dem(table, sweep, candidates=candidates, target=target or "rop_m_per_h",
+                       law=dem_law, **kw)
+    elif model == "rom":
         cal = read_table_or_campaign(calibration)[0] if calibration else None
+        kc = None
+        if tool_law == "kc" and dem_sweep:
+            from .validation.dem_surrogate import read_dem_sweep, tool_kc_from_sweep
+            kc = tool_kc_from_sweep(read_dem_sweep(dem_sweep))
+            if not kc:
+                raise InputError(f"--tool-law kc: {dem_sweep} has no stiffness_N_m / "
+                                 "damping_N_s_m columns")
         res = loop_drilloff(table, calibration=cal, candidates=candidates,
-                            target=target or "rop_m_per_h", **kw)
+                            target=target or "rop_m_per_h", tool_kc=kc, tool_law=tool_law,
+                            **kw)
     else:
         if target is None:
             raise InputError("--target is required with a formula or poly8 model "
@@ -102,7 +134,7 @@ def loop_report(path, target=None, model=None, candidates=None, calibration=None
         if calibration:
             raise InputError("--calibration applies to the rom model only")
         if model != "poly8" and not re.search(r"[A-Za-z_]", model):
-            raise InputError(f"--model {model!r}: expected rom, poly8 or a formula")
+            raise InputError(f"--model {model!r}: expected rom, dem, poly8 or a formula")
         res = loop_surface(table, target, rhs=model, candidates=candidates, **kw)
     return res, table
 
@@ -110,7 +142,7 @@ def loop_report(path, target=None, model=None, candidates=None, calibration=None
 def _handler(args) -> int:
     res, table = loop_report(args.input, args.target, args.model, args.candidates,
                              args.calibration, args.alpha, args.min_gain, args.groups,
-                             args.seed)
+                             args.seed, args.dem_sweep, args.tool_law, args.dem_law)
     if args.figures:
         from .validation.figures import (plot_error_bars, plot_measured_vs_predicted,
                                          plot_residuals_before_after)
@@ -135,7 +167,15 @@ def register(subparsers):
         formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("input", metavar="CAMPAIGN_OR_TABLE", help="campaign folder or CSV table")
     p.add_argument("--target", help="column to explain (default rop_m_per_h for rom)")
-    p.add_argument("--model", help="rom, poly8 or a formula right-hand side")
+    p.add_argument("--model", help="rom, dem, poly8 or a formula right-hand side")
+    p.add_argument("--dem-sweep", metavar="CSV",
+                   help="DEM sweep table for --model dem (default dem/data/lab_sweep.csv) or "
+                        "the K and C of --tool-law kc")
+    p.add_argument("--dem-law", choices=("power", "detournay", "auto"), default="power",
+                   help="DEM surrogate law: ln d linear in ln W (power), d linear in W above "
+                        "a threshold (detournay), or the better-fitting one (auto)")
+    p.add_argument("--tool-law", choices=("gain", "kc"),
+                   help="rom tool factor: per-setting gain or driven by measured K and C")
     p.add_argument("--candidates", nargs="+", metavar="NAME",
                    help="candidate effects to test (default all, plus 'generic')")
     p.add_argument("--calibration", metavar="PATH",

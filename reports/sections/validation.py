@@ -5,7 +5,10 @@ The loop lives in `reports.validation`. If that package defines a hook
 otherwise this module runs the loop's public API itself:
 
 - drill-off: the campaign's step table (`reports.validation.tables.campaign_step_table`)
-  against the reduced-order bit-rock model (`reports.validation.loop.loop_drilloff`);
+  against the reduced-order bit-rock model (`reports.validation.loop.loop_drilloff`) and,
+  when a DEM sweep table is at hand (``ctx.results["dem_sweep_table"]``, a DataFrame of
+  ``bitrock dem sweep`` rows put there by the DEM section, else the shipped
+  ``dem/data/lab_sweep.csv``), against the DEM surrogate (`reports.validation.loop.loop_dem`);
 - damper: the stiffness of each element and stack size with enough tests against the
   thesis's 8-term surface (`reports.validation.loop.loop_surface`).
 
@@ -64,7 +67,8 @@ def _frames(loop, result):
         size = "; ".join(f"{z['parameter']} = {z['estimate']:.4g} [{z['ci_low']:.4g}, "
                          f"{z['ci_high']:.4g}]" for z in (it.size or []))
         rows.append({"loop": loop, "target": result.target, "iteration": it.index,
-                     "effect": it.effect or "none passes", "mechanism": it.mechanism,
+                     "effect": it.effect or "none passes",
+                     "named": it.named or "none passes", "mechanism": it.mechanism,
                      "change": it.change, "p_value": it.p_value, "p_adjusted": it.p_adjusted,
                      "cv_gain": it.cv_gain, "size": size, "rmse_before": it.error_before.rmse,
                      "rmse_after": None if it.error_after is None else it.error_after.rmse})
@@ -126,6 +130,18 @@ def _render_all(s, loops, max_figures):
                "effect first; [validation] max_figures); every loop is in the tables.", "note")
 
 
+def _dem_sweep(ctx):
+    """The DEM sweep for the DEM loop: the DEM section's table, else the shipped one."""
+    t = ctx.results.get("dem_sweep_table")
+    if isinstance(t, pd.DataFrame) and len(t):
+        return t, "the DEM section's sweep"
+    from reports.validation.dem_surrogate import default_sweep_path, read_dem_sweep
+    p = default_sweep_path()
+    if p.is_file():
+        return read_dem_sweep(p), p.name
+    return None, None
+
+
 def _builtin(ctx) -> Section:
     s = Section("validation", TITLE)
     s.text("The loop compares a model with the measurements, tests the residual for "
@@ -146,6 +162,21 @@ def _builtin(ctx) -> Section:
             loops.append(("loop_drilloff", "ROP vs the reduced-order bit-rock model", result,
                           steps))
             ctx.results["loop_drilloff"] = result
+            try:
+                sweep, where = _dem_sweep(ctx)
+            except BitrockError as exc:
+                sweep, where = None, None
+                s.gap(f"drill-off loop against the DEM surrogate: {exc}")
+            if sweep is not None:
+                from reports.validation.loop import loop_dem
+                try:
+                    dres = loop_dem(steps, sweep)
+                except BitrockError as exc:
+                    s.gap(f"drill-off loop against the DEM surrogate ({where}): {exc}")
+                else:
+                    loops.append(("loop_dem", f"ROP vs the DEM surrogate ({where})", dres,
+                                  steps))
+                    ctx.results["loop_dem"] = dres
     else:
         s.gap("drill-off loop: no drill-off log in the campaign")
     table = ctx.results.get("damper_table")

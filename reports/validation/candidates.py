@@ -19,10 +19,10 @@ import pandas as pd
 
 from labdata.errors import InputError
 
-from .rom import BOUNCE_LOAD_RATIO, is_rigid
+from .rom import BOUNCE_LOAD_RATIO, BitRockROM, is_rigid
 
 __all__ = ["Candidate", "drilling_candidates", "damper_candidates", "generic_candidates",
-           "candidate_library", "DRILLING_EXCLUDE", "DAMPER_EXCLUDE"]
+           "candidate_library", "dem_candidates", "DRILLING_EXCLUDE", "DAMPER_EXCLUDE"]
 
 
 @dataclass(frozen=True)
@@ -136,6 +136,19 @@ def drilling_candidates() -> list[Candidate]:
     ]
 
 
+def dem_candidates() -> list[Candidate]:
+    """Candidates for ROP against the DEM surrogate: the drilling ones, a level and the
+    size of the DEM's compliance benefit."""
+    return drilling_candidates() + [
+        Candidate("dem_scale", "the 2-D single-cutter DEM's cutter width and geometry differ "
+                  "from the bit's: a constant factor on its depth of cut",
+                  "depth of cut x s", (), "dem_scale", ("dem_scale",)),
+        Candidate("tool_benefit", "the DEM's one-cutter 2-D tool dynamics over- or "
+                  "understate the compliance benefit", "g <- 1 + kappa (g - 1), g = "
+                  "d_setting/d_rigid of the DEM", ("compliance",), "tool_benefit",
+                  ("kappa_tool",), check=_compliant_present)]
+
+
 def damper_candidates() -> list[Candidate]:
     """Physical candidates for a damper K or C response surface (formula terms)."""
     return [
@@ -179,6 +192,7 @@ def generic_candidates(table, model, claimed=(), exclude=()) -> list[Candidate]:
         Regular expressions of columns that are responses or bookkeeping.
     """
     used = set(model.used_columns()) | set(claimed)
+    rom_like = isinstance(model, BitRockROM)  # ROM and DEM model: exp(beta z) factors
     out = []
     for c in table.columns:
         c = str(c)
@@ -194,10 +208,9 @@ def generic_candidates(table, model, claimed=(), exclude=()) -> list[Candidate]:
         if not re.fullmatch(r"[A-Za-z_][A-Za-z0-9_]*", c):
             continue
         out.append(Candidate(f"generic:{c}", f"an unmodelled dependence on {c}",
-                             f"factor exp(beta z({c}))" if getattr(model, "transform", "") ==
-                             "log" and model.name == "bitrock-rom" else f"+ {c}", (c,),
-                             f"generic:{c}", (f"beta_{c}" if model.name == "bitrock-rom"
-                                              else c,), kind="generic"))
+                             f"factor exp(beta z({c}))" if rom_like else f"+ {c}", (c,),
+                             f"generic:{c}", (f"beta_{c}" if rom_like else c,),
+                             kind="generic"))
     return out
 
 
@@ -209,9 +222,10 @@ def candidate_library(kind, names=None) -> list[Candidate]:
     InputError
         An unknown kind or candidate name.
     """
-    libs = {"drilling": drilling_candidates, "damper": damper_candidates}
+    libs = {"drilling": drilling_candidates, "damper": damper_candidates,
+            "dem": dem_candidates}
     if kind not in libs:
-        raise InputError(f"candidate library {kind!r}: expected 'drilling' or 'damper'")
+        raise InputError(f"candidate library {kind!r}: expected 'drilling', 'dem' or 'damper'")
     lib = libs[kind]()
     if names is None:
         return lib

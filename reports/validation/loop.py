@@ -15,11 +15,25 @@ table of measured rows and a library of candidate effects, and iterates:
    (Holm, or Benjamini-Hochberg), because a candidate chosen as the best of
    many would otherwise pass far too often;
 4. a candidate passes when its adjusted p-value is below ``alpha`` **and** it
-   cuts the held-out error by at least ``min_gain``; of those that pass the one
-   with the largest held-out gain is added (the decision rests on held-out
-   error, the evidence on the corrected test); its size is reported with a
-   confidence interval;
-5. repeat until no candidate passes; then the loop says so plainly.
+   cuts the held-out error by at least ``min_gain``. Optionally
+   (``gain_test=True``) the held-out gain must also exceed its own noise: the
+   one-sided lower ``1 - alpha`` bound of the gain from a paired bootstrap over
+   the held-out groups above zero. It is off by default: an effect confined to
+   a few runs (a spring stack closing on 4 of 15) fails it in 20 % of
+   campaigns, and the spurious second and third effects it was meant to stop
+   came from a poor fit of the candidate instead (its kink searched around the
+   null values of every effect rather than around the current solution; the
+   extended model now starts from the current model's parameters and polishes
+   the best three grid points), not from noise;
+5. of those that pass the one with the largest held-out gain is added (the
+   decision rests on held-out error, the evidence on the corrected test); its
+   size is reported with a confidence interval. Another passing candidate
+   whose held-out RMSE is within ``min_gain`` of the chosen one's (a smaller
+   difference than the loop would act on) and not significantly larger
+   (paired group bootstrap, one-sided at ``alpha``) is reported with it as an
+   alternative (``Iteration.alternatives``): the data cannot tell the two
+   mechanisms apart, and the loop says "A or B" instead of picking one;
+6. repeat until no candidate passes; then the loop says so plainly.
 
 Errors before and after each step are held-out (cross-validated) RMSE, MAE and
 maximum error in the target's units with group-bootstrap intervals. The
@@ -39,18 +53,18 @@ from scipy import stats
 from labdata.errors import BitrockError, InputError
 
 from .candidates import (DAMPER_EXCLUDE, DRILLING_EXCLUDE, Candidate, damper_candidates,
-                         drilling_candidates, generic_candidates)
+                         dem_candidates, drilling_candidates, generic_candidates)
 from .crossval import (ErrorSummary, bootstrap_errors, cv_predict, make_folds,
                        working_residual)
 from .formula import FormulaModel, named_formula
 from .residuals import residual_structure
 from .rom import BitRockROM
 
-__all__ = ["close_loop", "LoopResult", "Iteration", "loop_drilloff", "loop_surface",
+__all__ = ["close_loop", "LoopResult", "Iteration", "loop_drilloff", "loop_dem", "loop_surface",
            "nested_holdout_error", "SCORE_COLUMNS", "adjust_pvalues"]
 
 SCORE_COLUMNS = ("candidate", "kind", "applicable", "reason", "q", "f_stat", "p_value",
-                 "p_adjusted", "cv_rmse_work", "cv_gain", "passed")
+                 "p_adjusted", "cv_rmse_work", "cv_gain", "cv_gain_low", "passed")
 
 # sizes in the physical form a reader expects (monotone maps of the fitted parameter)
 _DERIVED = {
@@ -79,9 +93,19 @@ class Iteration:
     scores: pd.DataFrame
     structure: pd.DataFrame
     candidate: Candidate | None = None
+    alternatives: list = field(default_factory=list)
+
+    @property
+    def named(self) -> str | None:
+        """The effect as the loop names it: ``A`` or, when the data cannot tell them
+        apart, ``A or B``."""
+        if self.effect is None:
+            return None
+        return " or ".join([self.effect] + list(self.alternatives))
 
     def to_dict(self) -> dict:
-        return {"iteration": self.index, "effect": self.effect, "kind": self.kind,
+        return {"iteration": self.index, "effect": self.effect, "named": self.named,
+                "alternatives": list(self.alternatives), "kind": self.kind,
                 "mechanism": self.mechanism, "change": self.change, "p_value": self.p_value,
                 "p_adjusted": self.p_adjusted, "cv_gain": self.cv_gain, "size": self.size,
                 "error_before": self.error_before.to_dict(),
@@ -118,7 +142,12 @@ class LoopResult:
                     f"{self.settings.get('alpha')} and a held-out error reduction of at least "
                     f"{100 * self.settings.get('min_gain', 0):.0f} %): the residual shows no "
                     "effect this library can trace; none is forced")
-        return (f"effects added: {', '.join(self.found)}; held-out RMSE "
+        names = [it.named for it in self.iterations if it.effect is not None]
+        amb = [it for it in self.iterations if it.alternatives]
+        note = ("; " + "; ".join(f"{it.effect} and {' / '.join(it.alternatives)} explain the "
+                                 "residual equally well on these data (the one added is not "
+                                 "a proof against the other)" for it in amb)) if amb else ""
+        return (f"effects found: {', '.join(names)}{note}; held-out RMSE "
                 f"{self.error_initial.rmse:.4g} -> {self.error_final.rmse:.4g} {self.target} "
                 "units; after that no further candidate passes")
 
@@ -156,6 +185,12 @@ class LoopResult:
                             "residual_initial": self.y - self.cv_pred_initial,
                             "residual_final": r1, "measurement_se": se,
                             "z_final": r1 / np.where(scale > 0, scale, np.nan)})
+        interval = getattr(self.initial_model, "prediction_interval", None)
+        if callable(interval):  # the DEM's seed scatter as the initial model's uncertainty
+            pi = interval(table, self.settings.get("confidence", 0.95))
+            out["model_low_initial"] = pi["rop_lo_m_per_h"].to_numpy()
+            out["model_high_initial"] = pi["rop_hi_m_per_h"].to_numpy()
+            out["model_log_sd_initial"] = pi["log_sd"].to_numpy()
         for c in ("run", "step", "compliance"):
             if c in table.columns:
                 out.insert(0, c, table[c].to_numpy())
@@ -168,7 +203,7 @@ class LoopResult:
             if it.effect is None:
                 lines.append(f"iteration {it.index}: nothing passes")
                 continue
-            lines.append(f"iteration {it.index}: {it.effect} ({it.mechanism}); change: "
+            lines.append(f"iteration {it.index}: {it.named} ({it.mechanism}); change: "
                          f"{it.change}")
             lines.append(f"  p = {it.p_value:.3g} (Holm-adjusted {it.p_adjusted:.3g}), "
                          f"held-out gain {100 * it.cv_gain:.1f} %")
@@ -253,9 +288,37 @@ def _work_rmse(y, pred, transform):
     return float(np.sqrt(np.mean(r ** 2)))
 
 
+class _GroupBootstrap:
+    """Paired bootstrap over held-out groups of sums of squared working residuals."""
+
+    def __init__(self, groups, n_boot, seed):
+        g = np.asarray([str(v) for v in groups], dtype=object)
+        uniq, self.gidx = np.unique(g, return_inverse=True)
+        self.ng = len(uniq)
+        # counts of each group in each resample: sums over resamples are one matrix product
+        pick = np.random.default_rng(seed + 7919).integers(0, self.ng, (n_boot, self.ng))
+        self.counts = np.zeros((n_boot, self.ng))
+        np.add.at(self.counts, (np.repeat(np.arange(n_boot), self.ng), pick.ravel()), 1.0)
+
+    def sums(self, r):
+        per = np.bincount(self.gidx, weights=np.asarray(r, float) ** 2, minlength=self.ng)
+        return self.counts @ per
+
+    def gain_low(self, s0, r1, alpha):
+        """One-sided lower (1 - alpha) bound of the gain 1 - RMSE_1/RMSE_0."""
+        g = 1.0 - np.sqrt(self.sums(r1) / np.maximum(s0, 1e-300))
+        return float(np.quantile(g, alpha))
+
+    def not_worse(self, r_best, r_alt, alpha):
+        """True when the alternative's held-out error is not significantly above the best's."""
+        d = self.sums(r_alt) - self.sums(r_best)
+        return float(np.mean(d <= 0.0)) > alpha
+
+
 def close_loop(model, table, candidates, *, groups=None, order=None, alpha=0.05, min_gain=0.10,
                max_iterations=5, generic=True, exclude=(), correction="holm", n_folds=None,
-               seed=0, confidence=0.95, n_boot=500, diagnostics=True) -> LoopResult:
+               seed=0, confidence=0.95, n_boot=500, diagnostics=True, gain_test=False,
+               n_gain_boot=400) -> LoopResult:
     """Iterate model -> residual -> candidate -> added effect until nothing passes.
 
     Parameters
@@ -294,6 +357,12 @@ def close_loop(model, table, candidates, *, groups=None, order=None, alpha=0.05,
     diagnostics : bool
         Run `residual_structure` on the residuals of every iteration's model
         (``Iteration.structure``); off in large studies.
+    gain_test : bool
+        Also require the held-out gain's bootstrap lower bound (one-sided,
+        level 1 - alpha) to be above zero.
+    n_gain_boot : int
+        Group-bootstrap resamples of the gain test and of the comparison of the
+        chosen candidate with the other passing ones (alternatives).
 
     Returns
     -------
@@ -335,6 +404,7 @@ def close_loop(model, table, candidates, *, groups=None, order=None, alpha=0.05,
     n = len(table)
     transform = model.transform
 
+    gboot = _GroupBootstrap(groups, n_gain_boot, seed)
     initial = model
     fit = model.fit(table)
     pred_cv = cv_predict(model, table, folds, getattr(fit, 'x', None))
@@ -344,6 +414,8 @@ def close_loop(model, table, candidates, *, groups=None, order=None, alpha=0.05,
     iterations = []
     for it in range(1, max_iterations + 1):
         e0 = _work_rmse(y, pred_cv, transform)
+        r0 = working_residual(y, pred_cv, transform)
+        s0 = gboot.sums(r0)
         pool = [c for c in candidates if c.name not in used]
         if generic:
             pool += [c for c in generic_candidates(table, model, claimed, exclude)
@@ -356,7 +428,9 @@ def close_loop(model, table, candidates, *, groups=None, order=None, alpha=0.05,
             if ok:
                 try:
                     ext = model.with_effect(c.effect)
-                    f1 = ext.fit(table)
+                    # start the new effect's search from the current solution
+                    f1 = (ext.fit(table, init=fit.params) if getattr(ext, "supports_start",
+                                                                    False) else ext.fit(table))
                     q = f1.n_free - fit.n_free
                     if q <= 0:
                         raise InputError("adds no parameter")
@@ -370,7 +444,9 @@ def close_loop(model, table, candidates, *, groups=None, order=None, alpha=0.05,
                         raise InputError("non-finite held-out prediction")
                     e1 = _work_rmse(y, pc, transform)
                     row.update(q=q, f_stat=float(fstat), p_value=p, cv_rmse_work=e1,
-                               cv_gain=1.0 - e1 / e0 if e0 > 0 else 0.0)
+                               cv_gain=1.0 - e1 / e0 if e0 > 0 else 0.0,
+                               cv_gain_low=gboot.gain_low(
+                                   s0, working_residual(y, pc, transform), alpha))
                     fits[c.name] = (ext, f1)
                     preds[c.name] = pc
                 except BitrockError as exc:
@@ -384,6 +460,8 @@ def close_loop(model, table, candidates, *, groups=None, order=None, alpha=0.05,
                 scores.loc[tested, "p_value"].to_numpy(float), correction)
             scores["passed"] = (tested & (scores["p_adjusted"].to_numpy(float) < alpha)
                                 & (scores["cv_gain"].to_numpy(float) >= min_gain))
+            if gain_test:
+                scores["passed"] &= scores["cv_gain_low"].to_numpy(float) > 0.0
         structure = (residual_structure(fit.resid, table, fitted=np.log(fit.predict(table))
                                         if transform == "log" else fit.predict(table),
                                         order=order) if diagnostics else None)
@@ -394,23 +472,29 @@ def close_loop(model, table, candidates, *, groups=None, order=None, alpha=0.05,
             break
         best = passed.sort_values("cv_gain", ascending=False).iloc[0]
         cand = next(c for c in pool if c.name == best["candidate"])
+        rb = working_residual(y, preds[cand.name], transform)
+        e_best = float(best["cv_rmse_work"])
+        alternatives = [str(n) for n, e in zip(passed["candidate"], passed["cv_rmse_work"])
+                        if n != cand.name and e <= (1.0 + min_gain) * e_best
+                        and gboot.not_worse(rb, working_residual(y, preds[n], transform),
+                                            alpha)]
         model, fit = fits[cand.name]
         pred_cv = preds[cand.name]
         err1 = bootstrap_errors(y, pred_cv, groups, n_boot, confidence, seed)
         iterations.append(Iteration(it, cand.name, cand.kind, cand.mechanism, cand.change,
                                     float(best["p_value"]), float(best["p_adjusted"]),
                                     float(best["cv_gain"]), _size(fit, cand, confidence),
-                                    err0, err1, scores, structure, cand))
+                                    err0, err1, scores, structure, cand, alternatives))
         used.add(cand.name)
         err0 = err1
     return LoopResult(iterations, model, fit, initial, err_initial, err0, pred_initial,
                       pred_cv, y, target, time.perf_counter() - t0,
                       {"alpha": alpha, "min_gain": min_gain, "correction": correction,
-                       "n_folds": len(folds), "confidence": confidence})
+                       "n_folds": len(folds), "confidence": confidence, "gain_test": gain_test})
 
 
 def loop_drilloff(steps, calibration=None, candidates=None, target="rop_m_per_h",
-                  **kwargs) -> LoopResult:
+                  tool_kc=None, tool_law=None, **kwargs) -> LoopResult:
     """The loop on a drill-off step table with the bit-rock ROM.
 
     Parameters
@@ -426,10 +510,26 @@ def loop_drilloff(steps, calibration=None, candidates=None, target="rop_m_per_h"
         Names from `drilling_candidates` (default all) and/or ``generic``.
     target : str
         Measured ROP column (in ``steps`` and ``calibration``). [m/h]
+    tool_kc : dict, optional
+        Compliance label -> (K [N/m], C [N s/m]) of the tool (damper results,
+        campaign metadata, `reports.validation.dem_surrogate.tool_kc_from_sweep`);
+        given, the ROM's tool factor is driven by K and C (``tool_law="kc"``).
+    tool_law : {"gain", "kc"}, optional
+        Default ``kc`` when ``tool_kc`` is given or the tables carry
+        ``tool_stiffness_N_m, tool_damping_N_s_m``, else ``gain``.
     **kwargs
         Passed to `close_loop`.
     """
-    rom = BitRockROM(target=target)
+    from .rom import TOOL_KC_COLUMNS, attach_tool_kc
+    if tool_kc is not None:
+        steps = attach_tool_kc(steps, tool_kc, "tool_kc (steps)")
+        if calibration is not None:
+            calibration = attach_tool_kc(calibration, tool_kc, "tool_kc (calibration)")
+    if tool_law is None:
+        has = all(set(TOOL_KC_COLUMNS) <= set(t.columns) for t in (steps, calibration)
+                  if t is not None)
+        tool_law = "kc" if has else "gain"
+    rom = BitRockROM(target=target, tool_law=tool_law)
     if calibration is not None:
         rom = rom.calibrate(calibration)
     lib = drilling_candidates()
@@ -438,6 +538,53 @@ def loop_drilloff(steps, calibration=None, candidates=None, target="rop_m_per_h"
         kwargs.setdefault("generic", "generic" in candidates)
     kwargs.setdefault("exclude", DRILLING_EXCLUDE)
     return close_loop(rom, steps, lib, **kwargs)
+
+
+def loop_dem(steps, sweep, candidates=None, target="rop_m_per_h", ucs_dem_mpa=None,
+             cutters_per_track=None, setting_map=None, law="power", **kwargs) -> LoopResult:
+    """The loop on a drill-off step table with every step predicted from the DEM.
+
+    Parameters
+    ----------
+    steps : pandas.DataFrame
+        Step table (`reports.validation.tables.campaign_step_table`); needs
+        ``wob_kN, cutters, rated_rpm, ucs_mpa, compliance`` and the target.
+    sweep : DemSurrogate, pandas.DataFrame or path
+        The DEM sweep (rows of ``bitrock dem sweep``) or a fitted surrogate.
+    candidates : list of str, optional
+        Names from `reports.validation.candidates.dem_candidates` (the drilling
+        ones and ``dem_scale``) and/or ``generic``.
+    target : str
+        Measured ROP column. [m/h]
+    ucs_dem_mpa : float, optional
+        UCS of the DEM specimen (default the calibrated material's). [MPa]
+    cutters_per_track : int, optional
+        Cutters per track of the bit (default 2 for the lab's 2-cutter bit). [-]
+    setting_map : dict, optional
+        Step compliance label -> DEM sweep setting.
+    law : {"power", "detournay"}
+        The surrogate's depth-of-cut law when ``sweep`` is a table or path.
+    **kwargs
+        Passed to `close_loop`.
+
+    Raises
+    ------
+    FormatError
+        A sweep file or table that lacks a column (the message names the file).
+    InputError
+        A compliance setting the sweep does not cover, a missing step column.
+    """
+    from .dem_model import DemRopModel, as_surrogate
+    model = DemRopModel(target=target, surrogate=as_surrogate(sweep, law),
+                        ucs_dem_mpa=ucs_dem_mpa,
+                        cutters_per_track=cutters_per_track,
+                        setting_map=tuple(sorted((setting_map or {}).items())))
+    lib = dem_candidates()
+    if candidates is not None:
+        lib = _select(lib, candidates)
+        kwargs.setdefault("generic", "generic" in candidates)
+    kwargs.setdefault("exclude", DRILLING_EXCLUDE)
+    return close_loop(model, steps, lib, **kwargs)
 
 
 def loop_surface(table, target, rhs="poly8", candidates=None, log=False, **kwargs) -> LoopResult:

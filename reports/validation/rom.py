@@ -23,6 +23,18 @@ range, x = (W - W_lo)/(W_hi - W_lo)):
 
     g = 1 + b0_c + b1_c x,     d <- g d
 
+or, with ``tool_law="kc"``, a factor driven by the tool's measured axial
+stiffness K [N/m] and damping C [N s/m] (from the campaign metadata, damper
+results or a DEM sweep's tool columns; `attach_tool_kc`): the dynamic
+compliance of the spring-damper element at the axial vibration frequency
+omega (the step's ``vib_freq_Hz``, else 4.5 Hz) relative to K_ref = 1 kN/mm,
+
+    phi = K_ref / |K - m omega^2 + i C omega|,     g = 1 + (c0 + c1 x) phi
+
+(m the cutter mass below the spring, `TOOL_CUTTER_MASS_KG`; rigid: phi = 0).
+Two shared constants replace the two per setting, so a tool setting never
+drilled in the calibration campaign is predicted from its K and C alone.
+
 Kinematics with the rotary speed of the rig's nominal sag law (calibrated on
 the calibration table's measured rpm, zero when it has none):
 
@@ -52,6 +64,17 @@ base model back; `EFFECT_LAWS`)
 Calibration is least squares on log ROP (multiplicative scatter, e.g. the
 rock's strength varying between cylinders, becomes additive).
 
+Calibration uncertainty (``gls=True``, a calibrated model): the constants come
+from a finite calibration table, so on a new campaign the base model's log
+prediction carries a correlated error J S J' (J its derivative with respect to
+the constants, S their covariance from the calibration fit). The effect
+parameters are then fitted by generalised least squares with the residual
+covariance s^2 (I + J S J'/s^2_cal) (s^2_cal the calibration's residual
+variance): residuals are whitened by the Cholesky factor, so the nested test
+and the effect-size intervals count a pattern the calibration error could
+produce (a slightly different threshold, gain or founder point) as noise, not
+as an effect.
+
 References
 ----------
 Detournay, E., Defourny, P. (1992). A phenomenological model for the drilling
@@ -73,7 +96,13 @@ from scipy import optimize, stats
 from labdata.errors import InputError
 
 __all__ = ["BitRockROM", "RomFit", "EFFECT_LAWS", "BOUNCE_LOAD_RATIO", "ROM_COLUMNS",
-           "founder_depth_of_cut_mm", "is_rigid"]
+           "founder_depth_of_cut_mm", "is_rigid", "tool_dynamic_compliance", "attach_tool_kc",
+           "TOOL_KC_COLUMNS", "K_REF_N_M", "TOOL_CUTTER_MASS_KG", "DEFAULT_VIB_FREQ_HZ"]
+
+TOOL_KC_COLUMNS = ("tool_stiffness_N_m", "tool_damping_N_s_m")
+K_REF_N_M = 1.0e6           # 1 kN/mm: the lab pVARD's order of stiffness (DOMAIN.md: 2e6 N/m)
+TOOL_CUTTER_MASS_KG = 0.5   # cutter below the spring (dem.cutting.tool default)
+DEFAULT_VIB_FREQ_HZ = 4.5   # the lab's dominant axial vibration (DOMAIN.md)
 
 BOUNCE_LOAD_RATIO = 0.05  # WOB channel noise is ~1 %; a bouncing bit shows 10-30 %
 ROM_COLUMNS = ("wob_kN", "ucs_mpa", "bit_diameter_mm", "compliance", "rated_rpm")
@@ -131,6 +160,64 @@ def founder_depth_of_cut_mm(wob_kN, k, threshold_kN, founder_kN, ratio):
     return np.where(w > founder_kN, above, below)
 
 
+def tool_dynamic_compliance(stiffness_N_m, damping_N_s_m, freq_Hz=DEFAULT_VIB_FREQ_HZ,
+                            mass_kg=TOOL_CUTTER_MASS_KG):
+    """Dynamic compliance of the tool's spring-damper relative to `K_REF_N_M`.
+
+    Parameters
+    ----------
+    stiffness_N_m : array_like
+        Axial stiffness K; non-finite or non-positive = rigid tool. [N/m]
+    damping_N_s_m : array_like
+        Axial damping C. [N s/m]
+    freq_Hz : array_like
+        Axial vibration frequency. [Hz]
+    mass_kg : float
+        Mass below the spring (the cutter). [kg]
+
+    Returns
+    -------
+    numpy.ndarray
+        phi = K_ref / |K - m omega^2 + i C omega|; 0 for a rigid tool. [-]
+    """
+    k = np.asarray(stiffness_N_m, float)
+    c = np.nan_to_num(np.asarray(damping_N_s_m, float), nan=0.0)
+    om = 2.0 * np.pi * np.asarray(freq_Hz, float)
+    rigid = ~np.isfinite(k) | (k <= 0)
+    ks = np.where(rigid, 1.0, k)
+    mag = np.hypot(ks - mass_kg * om ** 2, c * om)
+    return np.where(rigid, 0.0, K_REF_N_M / np.maximum(mag, 1e-300))
+
+
+def attach_tool_kc(steps, kc, where="tool K and C"):
+    """Copy of ``steps`` with `TOOL_KC_COLUMNS` from a compliance -> (K, C) map.
+
+    Parameters
+    ----------
+    steps : pandas.DataFrame
+        Step table with ``compliance``.
+    kc : dict
+        Label -> (stiffness [N/m], damping [N s/m]); rigid labels may be left out.
+    where : str
+        Name for the messages.
+
+    Raises
+    ------
+    InputError
+        A compliant label without K and C.
+    """
+    out = steps.copy()
+    labels = [str(v) for v in out["compliance"]]
+    miss = sorted({lab for lab in labels if lab not in kc and not is_rigid(lab)})
+    if miss:
+        raise InputError(f"{where}: no stiffness and damping for compliance setting(s) {miss} "
+                         f"(known: {sorted(kc)})")
+    out["tool_stiffness_N_m"] = [np.inf if is_rigid(lab) else float(kc[lab][0])
+                                 for lab in labels]
+    out["tool_damping_N_s_m"] = [0.0 if is_rigid(lab) else float(kc[lab][1]) for lab in labels]
+    return out
+
+
 def _col(table, name, where):
     if name not in table.columns:
         raise InputError(f"{where}: the table has no {name!r} column (columns: "
@@ -165,6 +252,13 @@ class BitRockROM:
     effects: tuple = ()
     generic: tuple = ()
     target: str = "rop_m_per_h"
+    tool_law: str = "gain"
+    calibration: dict = field(default_factory=dict)
+    gls: bool = True
+
+    def __post_init__(self):
+        if self.tool_law not in ("gain", "kc"):
+            raise InputError(f"tool_law: expected 'gain' or 'kc', got {self.tool_law!r}")
 
     transform = "log"
     name = "bitrock-rom"
@@ -180,13 +274,17 @@ class BitRockROM:
 
     def used_columns(self) -> set:
         cols = set(ROM_COLUMNS) | {self.target}
+        if self.tool_law == "kc":
+            cols |= set(TOOL_KC_COLUMNS)
         for e in self.effects:
             need = EFFECT_LAWS[e][1]
             cols.add(need)
         return cols | set(self.generic)
 
     def describe(self) -> list[str]:
-        return ["base: threshold-founder cutting law x axial tool factor x nominal rpm"] + \
+        tool = ("K/C dynamic-compliance tool factor" if self.tool_law == "kc"
+                else "axial tool factor per setting")
+        return [f"base: threshold-founder cutting law x {tool} x nominal rpm"] + \
             [f"{e}: {EFFECT_LAWS[e][2]}" for e in self.effects] + \
             [f"generic: exp(beta z({c}))" for c in self.generic]
 
@@ -197,35 +295,50 @@ class BitRockROM:
 
         def add(n, v, a, b):
             names.append(n); x0.append(v); lo.append(a); hi.append(b)  # noqa: E702
-        w = d["wob_kN"]
         if not self.base:
-            add("log_kappa", np.log(80.0), np.log(1e-3), np.log(1e6))
-            add("threshold_kN", 0.3 * w.min(), 0.0, w.min())
-            add("founder_kN", np.quantile(w, 0.7), w.min(), 2 * w.max())
-            add("founder_ratio", 0.5, 0.0, 1.0)
-            for lab in sorted(d["masks"]):
-                add(f"gain_{lab}_b0", 0.0, -0.9, 3.0)
-                add(f"gain_{lab}_b1", 0.0, -0.9, 3.0)
+            self._spec_base(d, add)
+        self._spec_effects(d, add)
+        return names, np.array(x0, float), np.array(lo, float), np.array(hi, float)
+
+    def _spec_base(self, d, add):
+        w = d["wob_kN"]
+        add("log_kappa", np.log(80.0), np.log(1e-3), np.log(1e6))
+        add("threshold_kN", 0.3 * w.min(), 0.0, w.min())
+        add("founder_kN", np.quantile(w, 0.7), w.min(), 2 * w.max())
+        add("founder_ratio", 0.5, 0.0, 1.0)
+        if self.tool_law == "kc":
+            if np.any(d["phi"] > 0):
+                add("kc_c0", 0.0, -0.9 / d["phi"].max(), 3.0 / d["phi"].max())
+                add("kc_c1", 0.0, -0.9 / d["phi"].max(), 3.0 / d["phi"].max())
+            return
+        for lab in sorted(d["masks"]):
+            add(f"gain_{lab}_b0", 0.0, -0.9, 3.0)
+            add(f"gain_{lab}_b1", 0.0, -0.9, 3.0)
+
+    def _spec_effects(self, d, add):
+        w = d["wob_kN"]
         for e in self.effects:
+            # physical ranges: wear, hold-down and regrinding only take ROP away (a bit
+            # does not sharpen with depth), the rpm exponent lies between no and twice
+            # the kinematic effect
             if e == "rpm_sag":
-                add("theta", 0.5, -5.0, 5.0)
+                add("theta", 0.5, 0.0, 2.0)
             elif e == "bit_wear":
-                add("omega_per_m", 0.0, -0.9 / max(d["cum_depth_m"].max(), 1e-9), 1e4)
+                add("omega_per_m", 0.0, 0.0, 1e4)
             elif e == "bhp_holddown":
-                add("q_per_100psi", 0.0, -0.9 * 100 / max(d["bhp_psi"].max(), 1e-9), 1e4)
+                add("q_per_100psi", 0.0, 0.0, 1e4)
             elif e == "spring_closure":
                 span = max(w.max() - w.min(), 1e-6)
                 add("w_open_kN", w.max(), w.min() - span, w.max())
                 add("span_kN", 0.5 * span, 0.05 * span, 5 * span)
             elif e == "bit_bounce":
-                add("beta_bounce", 0.0, -1.0, 0.95)
+                add("beta_bounce", 0.0, 0.0, 0.95)
             elif e == "poor_cleaning":
-                add("c_h_per_m", 0.0, -0.9 / max(np.max(d["rop_meas"]), 1e-9), 1e3)
+                add("c_h_per_m", 0.0, 0.0, 1e3)
             elif e == "load_sharing":
                 add("rho", 1.0, 0.0, 3.0)
         for c in self.generic:
             add(f"beta_{c}", 0.0, -5.0, 5.0)
-        return names, np.array(x0, float), np.array(lo, float), np.array(hi, float)
 
     def _data(self, table, where="BitRockROM"):
         d = {c: _col(table, c, where) for c in ("wob_kN", "ucs_mpa", "bit_diameter_mm",
@@ -234,6 +347,14 @@ class BitRockROM:
             raise InputError(f"{where}: the table has no 'compliance' column")
         d["label"] = np.array([str(v) for v in table["compliance"]], dtype=object)
         d["masks"] = {lab: d["label"] == lab for lab in set(d["label"]) if not is_rigid(lab)}
+        if self.tool_law == "kc":
+            k = _kc_col(table, TOOL_KC_COLUMNS[0], where)
+            c = _kc_col(table, TOOL_KC_COLUMNS[1], where)
+            f = (pd.to_numeric(table["vib_freq_Hz"], errors="coerce").to_numpy(float)
+                 if "vib_freq_Hz" in table.columns else np.full(len(table), np.nan))
+            f = np.where(np.isfinite(f) & (f > 0), f, DEFAULT_VIB_FREQ_HZ)
+            d["phi"] = tool_dynamic_compliance(k, c, f)
+            d["masks"] = {}
         for e in self.effects:
             need = EFFECT_LAWS[e][1]
             if need in ("rop", "wob_kN"):
@@ -269,11 +390,13 @@ class BitRockROM:
         w = d["wob_kN"]
         # parts that depend only on the base constants are computed once per data set
         key = (p["sag"], p["wob_hi_kN"], p["wob_lo_kN"],
-               *(v for k, v in sorted(p.items()) if k.startswith("gain_")))
+               *(v for k, v in sorted(p.items()) if k.startswith(("gain_", "kc_"))))
         cache = d.setdefault("_cache", {})
         if cache.get("key") != key:
             x = (w - p["wob_lo_kN"]) / max(p["wob_hi_kN"] - p["wob_lo_kN"], 1e-12)
             gm1 = np.zeros_like(w)
+            if self.tool_law == "kc":
+                gm1 = (p.get("kc_c0", 0.0) + p.get("kc_c1", 0.0) * x) * d["phi"]
             for lab, sel in d["masks"].items():
                 b0, b1 = p.get(f"gain_{lab}_b0"), p.get(f"gain_{lab}_b1")
                 if b0 is None:
@@ -311,7 +434,7 @@ class BitRockROM:
     # -- fitting --------------------------------------------------------------------------
     supports_start = True
 
-    def fit(self, table, start=None) -> "RomFit":
+    def fit(self, table, start=None, init=None) -> "RomFit":
         """Least-squares fit of the free parameters on log ROP.
 
         Parameters
@@ -324,6 +447,11 @@ class BitRockROM:
             Initial values of the free parameters (a previous solution, e.g. the
             full-data fit when cross-validating): one local solve instead of the
             multi-start search.
+        init : dict, optional
+            Values of some free parameters to start the multi-start search from
+            (the current model's solution when an effect is added: the grid
+            search for the new effect's kink is then done around the fitted
+            model, not around the null values of every effect).
 
         Returns
         -------
@@ -335,19 +463,21 @@ class BitRockROM:
             A missing or non-numeric column, a non-positive measured ROP, or fewer
             rows than free parameters.
         """
-        return self._fit_data(self._data(table), start)
+        return self._fit_data(self._data(table), start, init)
 
-    def _fit_data(self, d, start=None):
+    def _fit_data(self, d, start=None, init=None):
         y = d["rop_meas"]
         if not np.all(np.isfinite(y) & (y > 0)):
             bad = int(np.flatnonzero(~(np.isfinite(y) & (y > 0)))[0])
             raise InputError(f"BitRockROM.fit: target {self.target!r} must be a positive "
                              f"number in every row; row {bad} is {y[bad]!r}")
-        fixed = dict(self.base) if self.base else self._calibration_constants(d)
+        fixed = self._fixed(d)
         for c in self.generic:
             sd = float(np.std(d[c]))
             fixed[f"_z_{c}"] = (float(np.mean(d[c])), sd if sd > 0 else 1.0)
         names, x0, lo, hi = self._spec(d)
+        if init:
+            x0 = np.clip([float(init.get(n, v)) for n, v in zip(names, x0)], lo, hi)
         if len(y) <= len(names):
             raise InputError(f"BitRockROM.fit: {len(y)} rows for {len(names)} free parameters")
         ly = np.log(y)
@@ -357,8 +487,11 @@ class BitRockROM:
             p.update(zip(names, x))
             return p
 
+        white = self._whitener(d) if self.gls and self.base and self.calibration else None
+
         def res(x):
-            return ly - np.log(np.maximum(self.predict_arrays(d, full(x)), 1e-12))
+            r = ly - np.log(np.maximum(self.predict_arrays(d, full(x)), 1e-12))
+            return r if white is None else white @ r
 
         if start is not None and len(start) == len(names):
             starts = [np.asarray(start, float)]
@@ -369,7 +502,7 @@ class BitRockROM:
             if len(names) == 0:
                 break
             s = np.clip(s, lo, hi)
-            if self.base:  # a few effect parameters: a small Levenberg-Marquardt is fastest
+            if self._few_parameters() or start is not None:  # a local solve: small LM
                 sol = _levenberg_marquardt(res, s, lo, hi)
             else:
                 sol = optimize.least_squares(res, s, bounds=(lo, hi), method="trf",
@@ -382,6 +515,35 @@ class BitRockROM:
         return RomFit(model=self, params=full(x), free=tuple(names), x=x, resid=r,
                       jac=jac, n=len(y))
 
+    def _whitener(self, d):
+        """L^-1 with L L' = I + J S J'/s^2_cal (calibration uncertainty; module notes)."""
+        cal = self.calibration
+        names = [n for n in cal["names"] if n in self.base]
+        if not names:
+            return None
+        cov = np.asarray(cal["cov"], float)
+        keep = [cal["names"].index(n) for n in names]
+        cov = cov[np.ix_(keep, keep)]
+        base_model = replace(self, effects=(), generic=(), gls=False)
+        p0 = dict(self.base)
+        sub = {k: v for k, v in d.items() if k != "_cache"}
+        f0 = np.log(np.maximum(base_model.predict_arrays(sub, p0), 1e-300))
+        jac = np.empty((len(f0), len(names)))
+        for j, n in enumerate(names):
+            h = 1e-6 * max(1.0, abs(p0[n]))
+            p1 = dict(p0)
+            p1[n] = p0[n] + h
+            jac[:, j] = (np.log(np.maximum(base_model.predict_arrays(sub, p1), 1e-300)) - f0) / h
+        v = np.eye(len(f0)) + jac @ cov @ jac.T / max(cal["s2"], 1e-300)
+        return np.linalg.inv(np.linalg.cholesky(v))
+
+    def _fixed(self, d):
+        return dict(self.base) if self.base else self._calibration_constants(d)
+
+    def _few_parameters(self):
+        """Only effect parameters are free (a calibrated model)."""
+        return bool(self.base)
+
     def _starts(self, names, x0, d, ly, full):
         """Initial points: the null values, plus a coarse grid where the law has a kink."""
         starts = [x0]
@@ -391,24 +553,26 @@ class BitRockROM:
         span = w.max() - w.min()
         if "spring_closure" in self.effects:
             i = names.index("w_open_kN")
-            grids.append([(i, wl, i + 1, f * span) for wl in levels[:-1]
-                          for f in (0.25, 0.5, 1.0)])
-        if not self.base:
+            mids = np.concatenate([levels[:-1], 0.5 * (levels[:-1] + levels[1:])])
+            grids.append([(i, wl, i + 1, f * span) for wl in mids
+                          for f in (0.15, 0.25, 0.5, 1.0)])
+        if "founder_kN" in names:
             i = names.index("founder_kN")
             grids.append([(i, np.quantile(w, q) + 1e-6, None, None) for q in (0.5, 0.85, 1.0)])
-        for grid in grids:  # pick the grid point of least RSS (cheap: one prediction each)
-            best, best_rss = None, np.inf
+        for grid in grids:  # grid points of least RSS (cheap: one prediction each)
+            cand = []
             for i, v, j, u in grid:
                 s = x0.copy()
                 s[i] = v
                 if j is not None:
                     s[j] = u
                 r = ly - np.log(np.maximum(self.predict_arrays(d, full(s)), 1e-12))
-                rss = float(np.sum(r * r))
-                if rss < best_rss:
-                    best, best_rss = s, rss
-            starts.append(best)
-            x0 = best
+                cand.append((float(np.sum(r * r)), len(cand), s))
+            cand.sort(key=lambda c: (c[0], c[1]))
+            # a kinked law has local minima next to each other: polish the best three
+            # (one when every base constant is free: each polish is then a full solve)
+            starts.extend(c[2] for c in cand[:3 if self._few_parameters() else 1])
+            x0 = cand[0][2]
         return starts
 
     def cv_predict(self, table, folds, start=None):
@@ -435,8 +599,13 @@ class BitRockROM:
         if self.base:
             raise InputError("calibrate: this model is already calibrated")
         f = replace(self, effects=(), generic=()).fit(table)
-        return replace(self, base={k: v for k, v in f.params.items()
-                                   if not k.startswith("_z_")})
+        base = {k: v for k, v in f.params.items() if not k.startswith("_z_")}
+        if self.tool_law == "kc":
+            base.setdefault("kc_c0", 0.0)
+            base.setdefault("kc_c1", 0.0)
+        cal = {"names": list(f.free), "cov": f.cov().tolist(),
+               "s2": f.rss / max(f.n - f.n_free, 1), "n": f.n}
+        return replace(self, base=base, calibration=cal)
 
 
 @dataclass
@@ -496,6 +665,18 @@ def _levenberg_marquardt(res, x0, lo, hi, max_iter=40, tol=1e-8):
         if rel < tol:
             break
     return _Solution(x, cost, jac)
+
+
+def _kc_col(table, name, where):
+    if name not in table.columns:
+        raise InputError(f"{where}: tool_law='kc' needs column {name!r} (the tool's measured "
+                         "K [N/m] and C [N s/m] per step; attach_tool_kc adds them from a "
+                         "compliance -> (K, C) map)")
+    v = pd.to_numeric(table[name], errors="coerce").to_numpy(float)
+    if np.isnan(v).any():
+        raise InputError(f"{where}: column {name!r} has a missing or non-numeric value in row "
+                         f"{int(np.flatnonzero(np.isnan(v))[0])}")
+    return v
 
 
 def _take(d, idx):

@@ -119,6 +119,45 @@ def test_undeclared_recorded_variable_is_traced_generically(calibration):
     assert res.error_final.rmse < 0.5 * res.error_initial.rmse
 
 
+def test_indistinguishable_candidates_are_named_together(calibration):
+    """The same thermometer logged under two names: the loop cannot tell the two columns
+    apart and must say 'A or B', adding one of them only."""
+    tab = virtual_step_table(SEED0 + 700, ())
+    temp = np.round(np.random.default_rng(SEED0 + 701).uniform(15.0, 30.0, len(tab)), 1)
+    tab["room_temperature_c"] = temp
+    tab["logger_temperature_c"] = temp
+    # centred on the campaign's mean temperature: a generic factor exp(beta z) carries no
+    # level, and a level offset would be (rightly) traced to a level-changing candidate
+    tab["rop_m_per_h"] *= np.exp(-0.015 * (temp - temp.mean()))
+    res = loop_drilloff(tab, calibration=calibration, n_boot=50, diagnostics=False)
+    pair = {"generic:room_temperature_c", "generic:logger_temperature_c"}
+    it = res.iterations[0]
+    assert {it.effect, *it.alternatives} == pair
+    assert it.named == f"{it.effect} or {it.alternatives[0]}"
+    assert len(res.found) == 1 and "explain the residual equally well" in res.conclusion
+    assert res.to_dict()["iterations"][0]["named"] == it.named
+    # a real effect is clearly ahead of the rest: no alternative
+    hold = loop_drilloff(virtual_step_table(SEED0 + 300, ("bhp_holddown",)),
+                         calibration=calibration, n_boot=50, diagnostics=False)
+    assert hold.iterations[0].alternatives == []
+    sc = hold.iterations[0].scores.set_index("candidate")
+    assert sc.loc["bhp_holddown", "cv_gain_low"] > 0.5  # the gain's bootstrap lower bound
+
+
+def test_study_nested_heldout_error(calibration):
+    """Effect selection nested in outer folds: every outer fold chooses hold-down alone and
+    the honest held-out RMSE still falls by more than half."""
+    rows = detection_study([SEED0 + 800], [("bhp_holddown",)], calibration, nested_folds=3,
+                           diagnostics=False, n_boot=50)
+    r = rows.iloc[0]
+    assert r["nested_fold_correct"] == 1.0
+    assert r["nested_ratio"] < 0.5
+    # honest (nested) error is not below the loop's own held-out error by more than noise
+    assert r["nested_rmse_after"] > 0.8 * r["rmse_after"]
+    s = summarise_study(rows).iloc[0]
+    assert s["nested_halved_rate"] == 1.0 and s["named_or_alt_rate"] == 1.0
+
+
 def test_loop_argument_errors(calibration):
     tab = virtual_step_table(SEED0 + 500, ())
     with pytest.raises(InputError, match="alpha"):
