@@ -735,6 +735,9 @@ def build(ctx) -> Section:
                    f"(|fy_momentum_term_fraction| > {UNSETTLED_FRACTION:g}): their DOC and "
                    "ROP are transient values, not steady cutting.", "warn")
     ctx.results["dem_predictions"] = pred
+    if src.rows is not None and "doc_mean_m" in src.rows:
+        # the validation section fits its DEM surrogate on the same table
+        ctx.results["dem_sweep_table"] = src.rows
     ctx.results["dem_source"] = {"path": src.label, "sha256": src.sha256,
                                  "bytes": src.n_bytes, "shipped": src.shipped}
     curves = ctx.results.get("drilloff_curves")
