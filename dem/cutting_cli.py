@@ -36,6 +36,34 @@ def _read(path):
         raise DemError(f"{path}: not UTF-8 text ({e})") from None
 
 
+def _read_damper(path, config_path):
+    """The parsed ``bitrock damper analyze --json`` document at `path` (relative to the
+    config file's folder) and the resolved path."""
+    p = Path(path)
+    if not p.is_absolute():
+        p = Path(config_path).parent / p
+    try:
+        text = p.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise DemError(f"{config_path}: [tool] damper_json={path!r}: {p} not found") from None
+    except UnicodeDecodeError as e:
+        raise DemError(f"{p}: not UTF-8 text ({e})") from None
+    try:
+        return json.loads(text), p
+    except json.JSONDecodeError as e:
+        raise DemError(f"{p}: not valid JSON: {e.msg} (line {e.lineno}, column {e.colno})") \
+            from None
+
+
+def _resolve_tool(tool, config_path):
+    """A ``[tool]`` table with K and C from its damper_json, if it has one."""
+    from .cutting.config import apply_damper
+    if not tool or not tool.get("damper_json") or tool["kind"] == "rigid":
+        return tool
+    doc, p = _read_damper(tool["damper_json"], config_path)
+    return apply_damper({"tool": tool}, doc, source=str(p))["tool"]
+
+
 def register_cutting(dem_subparsers) -> None:
     """Add ``cut`` and ``sweep`` to the ``dem`` sub-command parsers."""
     c = dem_subparsers.add_parser(
@@ -52,6 +80,8 @@ def register_cutting(dem_subparsers) -> None:
     s.add_argument("--workers", type=int, default=None, help="local processes (default: cores)")
     s.add_argument("--scheduler", default=None, help="dask.distributed scheduler address")
     s.add_argument("--json", action="store_true", help="print the results as JSON rows")
+    s.add_argument("--out", default=None, help="also write the results table to this CSV")
+    s.add_argument("--no-progress", action="store_true", help="no progress bar")
     s.set_defaults(func=_sweep)
 
 
@@ -69,11 +99,14 @@ def _cut(args) -> int:
     from .cutting.build import build_run
     from .cutting.config import parse_run_config
     from .cutting.outputs import summarize
+    from .cutting.sweep import run_labels
     cfg = parse_run_config(_read(args.config), source=str(args.config))
+    cfg["tool"] = _resolve_tool(cfg["tool"], args.config)
     run, distance, mat = build_run(cfg)
     res = run.run(distance)
     layout = cfg["tool"]["layout"] if cfg["tool"] else "lab"
     row = summarize(res, rpm=cfg["output"]["rpm"], layout=layout, porosity=mat.porosity)
+    row.update(run_labels(cfg, run))
     if args.json:
         print(json.dumps(_json_safe({**row, "config": cfg}), sort_keys=True))
     else:
@@ -91,13 +124,20 @@ def _sweep(args) -> int:
     """
     from .cutting.config import parse_sweep_config
     from .cutting.sweep import run_sweep
+    if args.workers is not None and args.workers < 1:
+        raise DemError(f"--workers {args.workers}: must be >= 1")
     sw = parse_sweep_config(_read(args.config), source=str(args.config))
+    sw["tool_configs"] = {k: _resolve_tool(t, args.config) for k, t in sw["tool_configs"].items()}
     cache = Path(args.cache) if args.cache else Path(args.config).with_suffix(".cache")
-    table = run_sweep(sw, cache, workers=args.workers, scheduler=args.scheduler)
+    table = run_sweep(sw, cache, workers=args.workers, scheduler=args.scheduler,
+                      progress=not args.no_progress)
+    if args.out:
+        table.to_csv(args.out, index=False)
     if args.json:
         print(json.dumps(_json_safe(table.to_dict(orient="records")), sort_keys=True))
     else:
-        cols = [c for c in ("tool", "wob_N", "pressure_Pa", "seed", "doc_mean_m", "mse_thesis_Pa",
+        cols = [c for c in ("compliance", "bit_wob_kN", "wob_N", "pressure_Pa", "seed",
+                            "doc_mean_m", "mse_thesis_Pa",
                             "mrr_m3_s", "rop_m_per_h") if c in table.columns]
         print(table[cols].to_string(index=False))
     return 0

@@ -4,8 +4,9 @@ Modules: `tool` (rigid and pVARD tool models), `pressure` (mud pressure on the
 free-surface chain), `environment` (specimen, walls, cutter, run loop),
 `cleaning` (deletion of loose particles and fragments), `outputs` (DOC, removed
 area, MRR, MSE, ROP, vibration, crack events, fragments), `config` (TOML run and
-sweep files with units in the keys), `build` (a run from a config, on the
-shipped calibrated specimen), `sweep` (WOB x BHP x tool, parallel, cached,
+sweep files with units in the keys), `build` (a run from a config, on a
+shipped calibrated specimen), `specimens` (the registry of shipped specimens: uniform
+and graded), `sweep` (WOB x BHP x tool, parallel, cached,
 Dask). See each module's docstring.
 
 Minimal use::
@@ -19,13 +20,14 @@ Minimal use::
     row = summarize(run.run(0.015), rpm=60, layout="lab")
 """
 from .environment import Cutter, CuttingRun, CutResult
-from .outputs import (dominant_frequency_hz, mse_energy_Pa, mse_thesis_Pa, removed_area_m2,
-                      rop_m_per_h, summarize)
-from .pressure import free_surface, pressure_forces, surface_chain_forces
+from .outputs import (dominant_frequency_hz, force_balance, mse_energy_Pa, mse_thesis_Pa,
+                      removed_area_m2, rop_m_per_h, summarize)
+from .pressure import (PressureLoad, closed_surface, free_surface, pressure_forces,
+                       surface_chain_forces)
 from .cleaning import Cleaning
 from .tool import CurveSpring, LinearSpring, PvardTool, RigidTool
 
 __all__ = ["Cutter", "CuttingRun", "CutResult", "RigidTool", "PvardTool", "LinearSpring",
-           "CurveSpring", "Cleaning", "free_surface", "surface_chain_forces", "pressure_forces",
+           "CurveSpring", "Cleaning", "PressureLoad", "closed_surface", "free_surface", "surface_chain_forces", "pressure_forces",
            "removed_area_m2", "mse_thesis_Pa", "mse_energy_Pa", "rop_m_per_h",
-           "dominant_frequency_hz", "summarize"]
+           "dominant_frequency_hz", "force_balance", "summarize"]

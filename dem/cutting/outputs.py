@@ -34,7 +34,7 @@ from ..errors import DemError
 
 __all__ = ["CUTTER_LAYOUTS", "removed_area_m2", "mse_thesis_Pa", "mse_energy_Pa",
            "rop_m_per_h", "vibration", "dominant_frequency_hz", "crack_events",
-           "fragment_sizes", "summarize"]
+           "fragment_sizes", "force_balance", "summarize"]
 
 #: bit layouts: cutters sharing the WOB and cutters per track (see module Notes)
 CUTTER_LAYOUTS = {"lab": {"n_cutters": 2, "cutters_per_track": 2},
@@ -192,6 +192,72 @@ def fragment_sizes(fragments, min_particles=2):
     return f["equivalent_diameter_m"].to_numpy()
 
 
+def force_balance(series, wob_N, skip_fraction=0.2, whole_periods=True):
+    """Mean vertical rock force over a steady window against the static load W.
+
+    The window is the engaged part of a tool run after the first `skip_fraction`
+    of it (the entry transient), shortened from its start to a whole number of
+    periods of the dominant frequency of the cutter's vertical motion.
+
+    Parameters
+    ----------
+    series : pandas.DataFrame
+        `CutResult.series` of a tool run (``time_s, fy_N, engaged,
+        rock_impulse_N_s, tool_momentum_N_s``).
+    wob_N : float
+        Static load W on the cutter. [N]
+    skip_fraction : float
+        Fraction of the engaged samples skipped as the entry transient. [-]
+    whole_periods : bool
+        Trim the window to whole periods of the vertical vibration. [-]
+
+    Returns
+    -------
+    dict
+        ``window_s, periods, frequency_hz, mean_rock_force_N`` (impulse / T: the
+        force the tool felt), ``mean_rock_force_samples_N`` (mean of the samples),
+        ``momentum_change_N_s`` (Delta p, up positive), ``force_error_fraction``
+        ((mean F - W) / W), ``momentum_term_fraction`` (Delta p / (W T)) and
+        ``balance_residual_fraction`` ((J - W T - Delta p) / (W T): 0 to round-off).
+
+    Notes
+    -----
+    Newton's law for the whole tool (drill-string mass and cutter), with W down
+    and the rock force F up: ``J = int F dt = W T + Delta p``, so
+    ``mean F = W + Delta p / T`` exactly; mean F = W holds once the tool's
+    momentum returns to its value over the window (steady cut, whole periods).
+    """
+    need = [c for c in ("time_s", "fy_N", "engaged", "rock_impulse_N_s", "tool_momentum_N_s")
+            if c not in series.columns]
+    if need:
+        raise DemError(f"force_balance: the series lacks {need} (not a tool run?)")
+    e = series[series["engaged"].astype(bool)]
+    if len(e) < 8:
+        raise DemError(f"force_balance: {len(e)} engaged samples; need at least 8")
+    e = e.iloc[int(skip_fraction * len(e)):]
+    t = e["time_s"].to_numpy()
+    freq, periods = math.nan, math.nan
+    if whole_periods:
+        freq = dominant_frequency_hz(t, e["tool_cutter_y_m"].to_numpy()
+                                     if "tool_cutter_y_m" in e else e["fy_N"].to_numpy())
+        span = t[-1] - t[0]
+        periods = math.floor(span * freq) if freq > 0 else 0
+        if periods >= 1:
+            t0 = t[-1] - periods / freq
+            e = e[e["time_s"] >= t0 - 0.5 * (t[1] - t[0])]
+            t = e["time_s"].to_numpy()
+    T = float(t[-1] - t[0])
+    W = float(wob_N)
+    J = float(e["rock_impulse_N_s"].iloc[-1] - e["rock_impulse_N_s"].iloc[0])
+    dp = float(e["tool_momentum_N_s"].iloc[-1] - e["tool_momentum_N_s"].iloc[0])
+    f = J / T
+    return {"window_s": T, "periods": periods, "frequency_hz": freq,
+            "mean_rock_force_N": f, "mean_rock_force_samples_N": float(e["fy_N"].mean()),
+            "momentum_change_N_s": dp, "force_error_fraction": (f - W) / W if W else math.nan,
+            "momentum_term_fraction": dp / (W * T) if W else math.nan,
+            "balance_residual_fraction": (J - W * T - dp) / (W * T) if W else math.nan}
+
+
 def summarize(result, rpm=None, layout="lab", porosity=0.0, skip_fraction=0.2):
     """One row of per-run numbers from a `CutResult`.
 
@@ -243,6 +309,7 @@ def summarize(result, rpm=None, layout="lab", porosity=0.0, skip_fraction=0.2):
            "specific_energy_Pa": fs / (Z * doc_mean) if doc_mean > 0 else math.nan,
            "removed_area_path_m2": area, "removed_area_deleted_m2": deleted_area,
            "mrr_m3_s": Z * area / t_cut if t_cut > 0 else math.nan,
+           "mrr_m2_s": area / t_cut if t_cut > 0 else math.nan,
            "mse_thesis_Pa": mse_t, "mse_energy_Pa": mse_energy_Pa(work, Z * area),
            "cutter_work_J": work}
     n_track = CUTTER_LAYOUTS[layout]["cutters_per_track"]
@@ -250,6 +317,15 @@ def summarize(result, rpm=None, layout="lab", porosity=0.0, skip_fraction=0.2):
     vib = vibration(ss["time_s"].to_numpy(), ss["tip_y_m"].to_numpy())
     row.update({f"vibration_{k}": v for k, v in vib.items()})
     row.update(crack_events(result.breaks, cut_len))
+    if result.info["tool"] and result.info["wob_N"] and "tool_momentum_N_s" in s:
+        try:
+            fb = force_balance(s, result.info["wob_N"], skip_fraction)
+        except DemError:
+            fb = {}
+        row["fy_window_mean_N"] = fb.get("mean_rock_force_N", math.nan)
+        row["fy_window_s"] = fb.get("window_s", math.nan)
+        row["fy_error_fraction"] = fb.get("force_error_fraction", math.nan)
+        row["fy_momentum_term_fraction"] = fb.get("momentum_term_fraction", math.nan)
     sizes = fragment_sizes(result.fragments)
     row["fragments"] = int(sizes.size)
     row["fragment_d50_m"] = float(np.median(sizes)) if sizes.size else math.nan

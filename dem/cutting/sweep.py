@@ -7,6 +7,11 @@ series, arrays only: no pickle). A sweep skips keys already in the cache, so
 an interrupted sweep resumes where it stopped. Runs go to local processes
 (`concurrent.futures.ProcessPoolExecutor`) or, given a scheduler address, to a
 `dask.distributed` cluster; a tqdm bar shows progress.
+
+Each row carries the run's labels (`run_labels`: ``compliance`` -- the tool's
+name in the sweep, e.g. ``medium`` --, ``bit_wob_kN``, the tool's K, C and
+masses) and its timings (``run_wall_s``, ``run_cpu_s``; outputs, not inputs:
+they do not enter the key).
 """
 from __future__ import annotations
 
@@ -24,21 +29,23 @@ import pandas as pd
 from ..errors import DemError
 from .config import PSI_PA
 
-__all__ = ["CACHE_VERSION", "expand", "run_key", "run_one", "run_sweep"]
+__all__ = ["CACHE_VERSION", "expand", "run_key", "run_one", "run_labels", "run_sweep"]
 
 #: bump when the model changes so old cached results are not reused
-CACHE_VERSION = "dem.cutting/1"
+CACHE_VERSION = "dem.cutting/2"
 
 
 def expand(sweep) -> list[dict]:
-    """The run configurations of a sweep, in a fixed order."""
+    """The run configurations of a sweep, in a fixed order (tool, WOB, BHP, seed)."""
     runs = []
+    tables = sweep.get("tool_configs", {})
     for tool in sweep["tools"]:
         for wob in sweep["wob_kN"]:
             for psi in sweep["pressure_psi"]:
                 for seed in sweep["seeds"]:
                     cfg = copy.deepcopy(sweep["base"])
-                    cfg["tool"] = dict(cfg["tool"], kind=tool, wob_kN=float(wob))
+                    t = tables.get(tool) or dict(cfg["tool"], kind=tool, name=tool)
+                    cfg["tool"] = dict(copy.deepcopy(t), wob_kN=float(wob))
                     cfg["run"]["pressure_MPa"] = float(psi) * PSI_PA / 1e6
                     cfg["run"]["seed"] = int(seed)
                     runs.append(cfg)
@@ -53,15 +60,44 @@ def run_key(cfg) -> str:
 
 def run_one(cfg) -> tuple[dict, dict]:
     """Run one configuration; returns (summary row, series as a dict of arrays)."""
+    import time
     from .build import build_run
     from .outputs import summarize
+    t0, c0 = time.perf_counter(), time.process_time()
     run, distance, mat = build_run(cfg)
     res = run.run(distance)
+    wall, cpu = time.perf_counter() - t0, time.process_time() - c0
     layout = cfg["tool"]["layout"] if cfg["tool"] else "lab"
     row = summarize(res, rpm=cfg["output"]["rpm"], layout=layout, porosity=mat.porosity)
-    row["seed"] = cfg["run"]["seed"]
+    row.update(run_labels(cfg, run))
+    # timings are outputs, not inputs: they do not enter the cache key
+    row["run_wall_s"], row["run_cpu_s"] = wall, cpu
     series = {c: res.series[c].to_numpy(dtype=float) for c in res.series.columns}
     return row, series
+
+
+def run_labels(cfg, run=None) -> dict:
+    """The inputs that label a run's row (unit-suffixed keys).
+
+    ``compliance`` is the tool's name in the sweep (``rigid``, ``pvard`` or a
+    ``[tools.NAME]`` such as ``medium``); ``bit_wob_kN`` the bit's WOB, shared by
+    ``n_cutters``; the tool's K, C and masses as used (M defaults to W / g).
+    """
+    from .outputs import CUTTER_LAYOUTS
+    tl = cfg["tool"]
+    out = {"seed": cfg["run"]["seed"], "specimen": cfg["specimen"].get("name"),
+           "rpm": cfg["output"]["rpm"]}
+    if tl:
+        tool = getattr(run, "tool", None)
+        rigid = tl["kind"] == "rigid"
+        out.update({"compliance": tl.get("name", tl["kind"]), "layout": tl["layout"],
+                    "n_cutters": CUTTER_LAYOUTS[tl["layout"]]["n_cutters"],
+                    "bit_wob_kN": tl["wob_kN"],
+                    "stiffness_N_m": math.nan if rigid else tl["stiffness_kN_per_mm"] * 1e6,
+                    "damping_N_s_m": math.nan if rigid else tl["damping_N_s_per_m"],
+                    "mass_kg": tool.mass_kg if tool is not None else tl["mass_kg"],
+                    "cutter_mass_kg": tl["cutter_mass_kg"]})
+    return out
 
 
 def _store(cache, key, row, series):

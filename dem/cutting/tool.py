@@ -37,6 +37,17 @@ damper, holding F_rock constant, and returns the cutter displacement, which
 the environment imposes on the cutter walls as a velocity over the next
 chunk. The rock force so lags by one chunk; chunks of a few DEM steps keep
 that lag far below the tool's own periods.
+
+Force balance: the only external forces on the tool are W and the rock force,
+so over any window of length T the impulse of the rock force is
+``J = W T + Delta p`` exactly, with p the tool's vertical momentum
+(`momentum_N_s`, up positive): the mean rock force is ``W + Delta p / T``
+and equals W only once the tool's momentum no longer changes over the window
+(a steady cut, whole vibration periods). `dem.cutting.outputs.force_balance`
+measures both. With the lab's suspended mass M = W / g the tool falls at
+about g after release and its mass-spring periods (tens of ms) are longer than
+a cut across the 25 mm specimen, so such runs are transients; a tool with a
+small mass (an effective, not a suspended, drill-string mass) settles.
 """
 from __future__ import annotations
 
@@ -219,8 +230,14 @@ class RigidTool(_Tool):
     def state(self) -> dict:
         """Tool state, unit-suffixed keys."""
         return {"time_s": self.time_s, "cutter_y_m": self.y_c, "cutter_vy_m_s": self.v_c,
-                "mass_y_m": self.y_c, "deflection_m": 0.0, "spring_force_N": 0.0,
-                "damper_force_N": 0.0}
+                "mass_y_m": self.y_c, "mass_vy_m_s": self.v_c, "deflection_m": 0.0,
+                "spring_force_N": 0.0, "damper_force_N": 0.0,
+                "momentum_N_s": self.momentum_N_s}
+
+    @property
+    def momentum_N_s(self) -> float:
+        """Vertical momentum of the tool, ``(M + m) v`` (up positive). [N s]"""
+        return (self.mass_kg + self.cutter_mass_kg) * self.v_c
 
 
 class PvardTool(_Tool):
@@ -323,5 +340,12 @@ class PvardTool(_Tool):
         """Tool state, unit-suffixed keys."""
         d = self.deflection_m
         return {"time_s": self.time_s, "cutter_y_m": self.y_c, "cutter_vy_m_s": self.v_c,
-                "mass_y_m": self.y_M, "deflection_m": d, "spring_force_N": float(self.spring(d)),
-                "damper_force_N": self.damping_N_s_m * (self.v_c - self.v_M)}
+                "mass_y_m": self.y_M, "mass_vy_m_s": self.v_M, "deflection_m": d,
+                "spring_force_N": float(self.spring(d)),
+                "damper_force_N": self.damping_N_s_m * (self.v_c - self.v_M),
+                "momentum_N_s": self.momentum_N_s}
+
+    @property
+    def momentum_N_s(self) -> float:
+        """Vertical momentum of the tool, ``M v_M + m v_c`` (up positive). [N s]"""
+        return self.mass_kg * self.v_M + self.cutter_mass_kg * self.v_c

@@ -16,3 +16,21 @@ def test_unknown_key_names_file_and_key(tmp_path, capsys):
     err = capsys.readouterr().err
     assert rc == 2
     assert "run.toml: [run] unknown key 'sped_m_s'" in err and "Traceback" not in err
+
+
+def test_sweep_damper_json_errors_are_one_line(tmp_path, capsys):
+    cfg = tmp_path / "sweep.toml"
+    cfg.write_text("[sweep]\ntools = ['soft']\n[tools.soft]\nkind = 'pvard'\n"
+                   "damper_json = 'missing.json'\n")
+    rc = main(["dem", "sweep", "--config", str(cfg), "--no-progress"])
+    err = capsys.readouterr().err
+    assert rc == 2 and "Traceback" not in err
+    assert "[tool] damper_json='missing.json'" in err and "not found" in err
+    (tmp_path / "k.json").write_text('{"records": [{"element": "spring", "rings": 2, '
+                                     '"harmonic_stiffness_kN_mm": 1.0}]}')
+    cfg.write_text(cfg.read_text().replace("missing.json", "k.json"))
+    rc = main(["dem", "sweep", "--config", str(cfg), "--no-progress"])
+    err = capsys.readouterr().err
+    assert rc == 2 and "k.json: no analysed 'rubber' records" in err
+    rc = main(["dem", "sweep", "--config", str(cfg), "--workers", "0"])
+    assert rc == 2 and "--workers 0: must be >= 1" in capsys.readouterr().err

@@ -69,8 +69,21 @@ def test_run_config_errors_name_the_key_and_file(text, match):
 
 
 def test_sweep_config_errors():
-    with pytest.raises(DemError, match=r"tools: \['stiff'\]"):
+    with pytest.raises(DemError, match=r"tools: 'stiff' is not 'rigid' or 'pvard' and has no "
+                       r"\[tools.stiff\] table"):
         parse_sweep_config("[sweep]\ntools = ['stiff']\n", "s.toml")
+    with pytest.raises(DemError, match=r"\[tools.soft\] is not in \[sweep\] tools"):
+        parse_sweep_config("[tools.soft]\nkind = 'pvard'\n", "s.toml")
+    with pytest.raises(DemError, match=r"\[tools.x\] kind='spring' must be 'rigid' or 'pvard'"):
+        parse_sweep_config("[sweep]\ntools = ['x']\n[tools.x]\nkind = 'spring'\n", "s.toml")
+    with pytest.raises(DemError, match=r"\[tools.m\] give both stiffness_kN_per_mm and "
+                       "damping_N_s_per_m"):
+        parse_sweep_config("[sweep]\ntools = ['m']\n[base.tool]\ndamper_json = 'k.json'\n"
+                           "[tools.m]\nkind = 'pvard'\nstiffness_kN_per_mm = 1.0\n", "s.toml")
+    with pytest.raises(DemError, match="wob_kN or wob_kg, not both"):
+        parse_sweep_config("[sweep]\nwob_kN = [1.0]\nwob_kg = [100.0]\n", "s.toml")
+    with pytest.raises(DemError, match=r"seeds: 1.5 is not an integer"):
+        parse_sweep_config("[sweep]\nseeds = [1.5]\n", "s.toml")
     with pytest.raises(DemError, match="unknown key 'wob'"):
         parse_sweep_config("[sweep]\nwob = [1]\n", "s.toml")
 
@@ -104,8 +117,125 @@ def test_sweep_resumes_from_cache_and_runs_on_dask(tmp_path, monkeypatch):
 
     from distributed import Client, LocalCluster
     with LocalCluster(n_workers=1, threads_per_worker=1, processes=False,
-                      dashboard_address=None) as cluster, Client(cluster) as client:
-        t3 = sweep_mod.run_sweep(sw, tmp_path / "d", scheduler=client, progress=False)
+                      dashboard_address=None) as cluster:
+        with Client(cluster) as client:
+            t3 = sweep_mod.run_sweep(sw, tmp_path / "d", scheduler=client, progress=False)
+            assert client.status == "running"          # a given client is left open
+        # by address: the sweep opens (and closes) its own client
+        t4 = sweep_mod.run_sweep(sw, tmp_path / "e", scheduler=cluster.scheduler_address,
+                                 progress=False)
+    assert t4["doc_mean_m"].tolist() == pytest.approx(t1["doc_mean_m"].tolist(), rel=1e-12)
     # same inputs, same deterministic results on the cluster
     assert t3["key"].tolist() == t1["key"].tolist()
     assert t3["doc_mean_m"].tolist() == pytest.approx(t1["doc_mean_m"].tolist(), rel=1e-12)
+
+
+def _damper_doc():
+    # two spring records (1 and 3 washers in series) and two rubber records (2 and 4 rings
+    # in parallel), per-ring K = 4.5 kN/mm and C = 0.1, 0.3 N s/mm by hand
+    recs = [{"record": "s1", "element": "spring", "rings": 1, "harmonic_stiffness_kN_mm": 4.5,
+             "harmonic_damping_Ns_mm": 0.01, "slope_stiffness_kN_mm": 4.0},
+            {"record": "s3", "element": "spring", "rings": 3, "harmonic_stiffness_kN_mm": 1.5,
+             "harmonic_damping_Ns_mm": 0.01, "slope_stiffness_kN_mm": 1.0},
+            {"record": "r2", "element": "rubber", "rings": 2, "harmonic_stiffness_kN_mm": 9.0,
+             "harmonic_damping_Ns_mm": 0.2, "slope_damping_Ns_mm": 0.4},
+            {"record": "r4", "element": "rubber", "rings": 4, "harmonic_stiffness_kN_mm": 9.0,
+             "harmonic_damping_Ns_mm": 1.2, "slope_damping_Ns_mm": 0.8}]
+    return {"records": recs, "failures": [], "dependence": {}}
+
+
+def test_tool_k_and_c_from_damper_results_by_hand():
+    from dem.cutting.config import tool_from_damper
+    r = tool_from_damper(_damper_doc(), spring_rings=30, rubber_rings=24)
+    # springs in series: K_ring = n K_n = 4.5; 30 washers: 4.5 / 30 kN/mm
+    assert r["spring_ring_stiffness_kN_per_mm"] == pytest.approx(4.5)
+    assert r["stiffness_kN_per_mm"] == pytest.approx(0.15)
+    # rubbers in parallel: C_ring = C_n / n = 0.1 and 0.3 N s/mm, mean 0.2; 24 rings: 4.8 N s/mm
+    assert r["rubber_ring_damping_N_s_per_m"] == pytest.approx(200.0)
+    assert r["damping_N_s_per_m"] == pytest.approx(4800.0)
+    s = tool_from_damper(_damper_doc(), 10, 2, estimator="slope")
+    assert s["stiffness_kN_per_mm"] == pytest.approx((4.0 + 3.0) / 2 / 10)
+    assert s["damping_N_s_per_m"] == pytest.approx((0.2 + 0.2) / 2 * 2 * 1e3)
+
+
+def test_damper_json_in_run_config_and_cli(tmp_path, capsys):
+    from dem.cutting.config import apply_damper
+    text = "[run]\ndistance_mm = 5.0\n[tool]\ndamper_json = 'k.json'\nspring_rings = 3\n"
+    cfg = parse_run_config(text, "run.toml")
+    assert cfg["tool"]["estimator"] == "harmonic" and cfg["tool"]["rubber_rings"] == 24
+    out = apply_damper(cfg, _damper_doc(), "k.json")
+    assert out["tool"]["stiffness_kN_per_mm"] == pytest.approx(1.5)
+    assert out["tool"]["damping_N_s_per_m"] == pytest.approx(4800.0)
+    assert cfg["tool"]["stiffness_kN_per_mm"] == 2.0          # the input is not modified
+    from dem.cutting_cli import _resolve_tool
+    (tmp_path / "k.json").write_text(json.dumps(_damper_doc()))
+    t = _resolve_tool(cfg["tool"], tmp_path / "run.toml")    # relative to the config's folder
+    assert t["stiffness_kN_per_mm"] == pytest.approx(1.5)
+    (tmp_path / "bad.json").write_text("{")
+    with pytest.raises(DemError, match=r"bad.json: not valid JSON"):
+        _resolve_tool(dict(cfg["tool"], damper_json="bad.json"), tmp_path / "run.toml")
+    with pytest.raises(DemError, match=r"run.toml: \[tool\] damper_json='none.json': .* not found"):
+        _resolve_tool(dict(cfg["tool"], damper_json="none.json"), tmp_path / "run.toml")
+
+
+@pytest.mark.parametrize("doc, kwargs, match", [
+    ({"rows": []}, {}, "no 'records' list"),
+    ({"records": [{"element": "spring", "rings": 1, "harmonic_stiffness_kN_mm": 1.0}]}, {},
+     "no analysed 'rubber' records"),
+    ({"records": [{"record": "s", "element": "spring", "rings": 0,
+                   "harmonic_stiffness_kN_mm": 1.0}]}, {}, r"records\[0\] \(s\): rings=0"),
+    ({"records": [{"record": "s", "element": "spring", "rings": 2,
+                   "harmonic_stiffness_kN_mm": -1.0}]}, {}, "must be > 0"),
+    ({"records": [{"record": "s", "element": "spring", "rings": 2}]}, {},
+     "no 'harmonic_stiffness_kN_mm'"),
+    ({"records": []}, {"estimator": "median"}, "estimator='median' must be one of"),
+])
+def test_damper_results_errors(doc, kwargs, match):
+    from dem.cutting.config import tool_from_damper
+    with pytest.raises(DemError, match=match) as e:
+        tool_from_damper(doc, source="k.json", **kwargs)
+    assert "k.json" in str(e.value)
+
+
+@pytest.mark.parametrize("text, match", [
+    ("[tool]\ndamper_json = 'k.json'\nstiffness_kN_per_mm = 1.0\n", "exclude each other"),
+    ("[tool]\nspring_rings = 30\n", "spring_rings need damper_json"),
+    ("[tool]\ndamper_json = 'k.json'\nestimator = 'best'\n", "estimator='best'"),
+    ("[tool]\ndamper_json = 'k.json'\nrubber_rings = 0\n", "rubber_rings=0 must be >= 1"),
+    ("[specimen]\nname = 3\n", "name must be a string"),
+])
+def test_damper_and_specimen_keys_errors(text, match):
+    with pytest.raises(DemError, match=match) as e:
+        parse_run_config("[run]\ndistance_mm = 5.0\n" + text, "bad.toml")
+    assert "bad.toml" in str(e.value)
+
+
+def test_named_tools_lab_masses_and_specimen_name():
+    sw = parse_sweep_config("""
+[sweep]
+wob_kg = [220.20, 515.65]
+pressure_psi = [0.0]
+tools = ["rigid", "medium", "strong"]
+seeds = [0, 1]
+[base.specimen]
+name = "graded_seed1"
+[base.tool]
+damping_N_s_per_m = 2000.0
+[tools.medium]
+kind = "pvard"
+stiffness_kN_per_mm = 4.0
+[tools.strong]
+kind = "pvard"
+stiffness_kN_per_mm = 2.0
+""", "lab.toml")
+    runs = sweep_mod.expand(sw)
+    assert len(runs) == 3 * 2 * 2
+    assert runs[0]["tool"]["wob_kN"] == pytest.approx(220.20 * 9.80665e-3)
+    kinds = {(r["tool"]["name"], r["tool"]["kind"], r["tool"]["stiffness_kN_per_mm"],
+              r["tool"]["damping_N_s_per_m"]) for r in runs}
+    assert kinds == {("rigid", "rigid", 2.0, 2000.0), ("medium", "pvard", 4.0, 2000.0),
+                     ("strong", "pvard", 2.0, 2000.0)}
+    assert {r["specimen"]["name"] for r in runs} == {"graded_seed1"}
+    assert parse_run_config("[run]\ndepth_mm = 1.0\n")["specimen"]["name"] == "ledgerwood_seed0"
+    # different tools, different cache keys
+    assert len({sweep_mod.run_key(r) for r in runs}) == len(runs)

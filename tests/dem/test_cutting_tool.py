@@ -104,3 +104,88 @@ def test_tool_errors():
         RigidTool(0.0)
     with pytest.raises(DemError, match="not finite"):
         RigidTool(10.0).advance(float("nan"), 1e-3)
+
+
+def _ride_rough_rock(tool, wob_N, t_end_s, dt_s=2e-5, k_rock=5e7, c_rock=200.0):
+    """The cutter pressed by `tool` onto a rough, rigid rock surface passing under it at
+    1 m/s: a one-sided spring-dashpot contact with chips every 0.7 mm, so the contact is
+    intermittent (the cutter bounces) as on bonded particles. Returns the time, the
+    rock force the tool felt and the tool's momentum at every step."""
+    n = int(round(t_end_s / dt_s))
+    t = np.arange(n) * dt_s
+    surf = -1.5e-4 * np.abs(np.sin(np.pi * t / 0.7e-3))     # chipped profile [m]
+    f = np.empty(n)
+    p = np.empty(n)
+    vs = np.gradient(surf, dt_s)
+    for k in range(n):
+        pen = surf[k] - tool.cutter_y_m
+        fk = k_rock * pen + c_rock * (vs[k] - tool.cutter_vy_m_s) if pen > 0 else 0.0
+        f[k] = max(fk, 0.0)
+        tool.advance(f[k], dt_s)
+        p[k] = tool.momentum_N_s
+    return t, f, p
+
+
+@pytest.mark.parametrize("kind", ["pvard", "rigid"])
+def test_mean_rock_force_equals_w_over_whole_periods(kind):
+    # the lab's half-WOB on one cutter (330 kg suspended mass), K and C of the thesis's lab
+    # tool; the light damping (zeta = 0.055 for the mass on the spring) makes the settling
+    # slow, so the window starts after 1 s and covers whole periods of the tool's
+    # mass-spring mode (f = sqrt(K / M) / 2 pi); the rigid tool rests on the contact spring
+    W = 330.2 * G_M_S2 / 2
+    if kind == "pvard":
+        tool = PvardTool(W, 2e6, 2e3, cutter_mass_kg=0.5, initial_deflection_m=0.0)
+        f_n = math.sqrt(2e6 / tool.mass_kg) / (2 * math.pi)
+    else:
+        tool = RigidTool(W, cutter_mass_kg=0.5, mass_kg=5.0)
+        f_n = math.sqrt(5e7 / 5.5) / (2 * math.pi)
+    t_end = 1.6 if kind == "pvard" else 0.4
+    t, f, p = _ride_rough_rock(tool, W, t_end)
+    dt = t[1] - t[0]
+    start = 0.5 * t_end
+    n_per = math.floor((t_end - start) * f_n)
+    i0 = int(round((t_end - dt - n_per / f_n) / dt))
+    win = slice(i0, len(t))
+    T = dt * (len(t) - i0)
+    J = float(np.sum(f[win])) * dt
+    dp = p[-1] - p[i0 - 1]
+    # exact ledger: J = W T + dp (the tool's only forces are W and the rock force)
+    assert J == pytest.approx(W * T + dp, rel=1e-9)
+    assert n_per >= 5
+    assert (f[win] == 0).mean() > 0.05             # intermittent contact, as intended
+    assert abs(J / T - W) / W < 0.02               # the done-when figure
+    assert abs(dp / (W * T)) < 0.02
+
+
+def test_force_balance_of_a_pvard_cut_on_the_shipped_specimen():
+    # a short, fast cut (thin layer, 4 m/s): too short for a steady state, but the ledger
+    # mean F = W + dp / T holds to round-off over any window, and summarize reports it
+    from dem.cutting.build import build_run
+    from dem.cutting.config import parse_run_config
+    from dem.cutting.outputs import force_balance, summarize
+    cfg = parse_run_config("""
+[specimen]
+layer_mm = 3.0
+[cutter]
+length_mm = 2.0
+[run]
+speed_m_s = 4.0
+distance_mm = 6.0
+[tool]
+kind = "pvard"
+wob_kN = 0.6
+mass_kg = 2.0
+""", "fast.toml")
+    run, dist, mat = build_run(cfg)
+    res = run.run(dist)
+    W = 300.0
+    fb = force_balance(res.series, W)
+    assert fb["window_s"] > 0
+    assert abs(fb["balance_residual_fraction"]) < 1e-9
+    assert fb["mean_rock_force_N"] == pytest.approx(W + fb["momentum_change_N_s"] / fb["window_s"],
+                                                    rel=1e-9)
+    row = summarize(res, rpm=300, layout="lab", porosity=mat.porosity)
+    assert row["wob_N"] == pytest.approx(W)
+    assert row["fy_error_fraction"] == pytest.approx(row["fy_momentum_term_fraction"], abs=1e-9)
+    with pytest.raises(DemError, match="lacks"):
+        force_balance(res.series.drop(columns="tool_momentum_N_s"), W)
