@@ -23,7 +23,8 @@ labdata.campaign.load_campaign and analysed step by step with labdata.analysis).
 
 --model: 'rom' (the bit-rock reduced-order model; target rop_m_per_h), 'dem'
 (every step predicted by a surrogate fitted on a DEM sweep, --dem-sweep, default
-the shipped dem/data/lab_sweep.csv; no constant fitted on INPUT), 'poly8' (the
+the shipped dem/data/lab_sweep.csv; no constant fitted on INPUT unless
+--dem-calibrate names the DEM-to-bit level or benefit), 'poly8' (the
 thesis 8-term surface in x = amplitude_mm, y = frequency_hz) or a statsmodels
 formula right-hand side such as 'x + y + I(x**2)'. Default: rom for a campaign or
 a table with wob_kN, else poly8.
@@ -88,12 +89,14 @@ def read_table_or_campaign(path, windows="detect") -> tuple[pd.DataFrame, str]:
 
 def loop_report(path, target=None, model=None, candidates=None, calibration=None,
                 alpha=0.05, min_gain=0.10, groups=None, seed=0, dem_sweep=None, tool_law=None,
-                dem_law="power"):
+                dem_law="power", dem_calibrate=()):
     """Run the loop on a file or folder and return ``(LoopResult, table)``.
 
     ``dem_sweep``: a DEM sweep CSV (``--model dem``; for ``--tool-law kc`` its
     tool columns give K and C per compliance setting); ``dem_law``: the
-    surrogate's depth-of-cut law (power, detournay or auto).
+    surrogate's depth-of-cut law (power, detournay or auto); ``dem_calibrate``: the
+    DEM-to-bit constants (``dem_scale``, ``tool_benefit``) fitted on INPUT before any
+    effect is traced (`reports.validation.loop.loop_dem`).
     """
     from .validation.loop import loop_dem, loop_drilloff, loop_surface
     table, kind = read_table_or_campaign(path)
@@ -114,7 +117,7 @@ def loop_report(path, target=None, model=None, candidates=None, calibration=None
             raise FileNotFoundError(f"{sweep}: no DEM sweep table (give --dem-sweep PATH, rows "
                                     "of 'bitrock dem sweep')")
         res = loop_dem(table, sweep, candidates=candidates, target=target or "rop_m_per_h",
-                       law=dem_law, **kw)
+                       law=dem_law, calibrate=tuple(dem_calibrate or ()), **kw)
     elif model == "rom":
         cal = read_table_or_campaign(calibration)[0] if calibration else None
         kc = None
@@ -142,7 +145,8 @@ def loop_report(path, target=None, model=None, candidates=None, calibration=None
 def _handler(args) -> int:
     res, table = loop_report(args.input, args.target, args.model, args.candidates,
                              args.calibration, args.alpha, args.min_gain, args.groups,
-                             args.seed, args.dem_sweep, args.tool_law, args.dem_law)
+                             args.seed, args.dem_sweep, args.tool_law, args.dem_law,
+                             args.dem_calibrate)
     if args.figures:
         from .validation.figures import (plot_error_bars, plot_measured_vs_predicted,
                                          plot_residuals_before_after)
@@ -174,6 +178,11 @@ def register(subparsers):
     p.add_argument("--dem-law", choices=("power", "detournay", "auto"), default="power",
                    help="DEM surrogate law: ln d linear in ln W (power), d linear in W above "
                         "a threshold (detournay), or the better-fitting one (auto)")
+    p.add_argument("--dem-calibrate", nargs="+", choices=("dem_scale", "tool_benefit"),
+                   metavar="NAME", default=(),
+                   help="--model dem: fit these DEM-to-bit constants on INPUT first "
+                        "(dem_scale: the level; tool_benefit: the size of the compliance "
+                        "benefit), so the loop traces what is left")
     p.add_argument("--tool-law", choices=("gain", "kc"),
                    help="rom tool factor: per-setting gain or driven by measured K and C")
     p.add_argument("--candidates", nargs="+", metavar="NAME",

@@ -8,7 +8,8 @@ otherwise this module runs the loop's public API itself:
   against the reduced-order bit-rock model (`reports.validation.loop.loop_drilloff`) and,
   when a DEM sweep table is at hand (``ctx.results["dem_sweep_table"]``, a DataFrame of
   ``bitrock dem sweep`` rows put there by the DEM section, else the shipped
-  ``dem/data/lab_sweep.csv``), against the DEM surrogate (`reports.validation.loop.loop_dem`);
+  ``dem/data/lab_sweep.csv``), against the DEM surrogate (`reports.validation.loop.loop_dem`)
+  with the DEM's level and compliance benefit fitted on the steps first (``DEM_CALIBRATE``);
 - damper: the stiffness of each element and stack size with enough tests against the
   thesis's 8-term surface (`reports.validation.loop.loop_surface`).
 
@@ -29,6 +30,8 @@ from .content import Section, unavailable
 TITLE = "Validation loop: model vs measured"
 
 _MIN_SURFACE_ROWS = 12  # 8 surface terms + candidates + held-out folds
+# DEM-to-bit constants fitted on the measured steps before the DEM loop traces effects
+DEM_CALIBRATE = ("dem_scale", "tool_benefit")
 
 
 def build(ctx) -> Section:
@@ -170,12 +173,16 @@ def _builtin(ctx) -> Section:
             if sweep is not None:
                 from reports.validation.loop import loop_dem
                 try:
-                    dres = loop_dem(steps, sweep)
+                    # the 2-D single cutter gives neither the bit's absolute depth of cut
+                    # nor (with tools that have not settled in the cut) the size of the
+                    # compliance benefit: both are fitted on the steps first, so the loop
+                    # traces what is left instead of naming the DEM's level as an effect
+                    dres = loop_dem(steps, sweep, calibrate=DEM_CALIBRATE)
                 except BitrockError as exc:
                     s.gap(f"drill-off loop against the DEM surrogate ({where}): {exc}")
                 else:
-                    loops.append(("loop_dem", f"ROP vs the DEM surrogate ({where})", dres,
-                                  steps))
+                    loops.append(("loop_dem", f"ROP vs the DEM surrogate ({where}; its level "
+                                  "and compliance benefit fitted on the steps)", dres, steps))
                     ctx.results["loop_dem"] = dres
     else:
         s.gap("drill-off loop: no drill-off log in the campaign")

@@ -541,7 +541,8 @@ def loop_drilloff(steps, calibration=None, candidates=None, target="rop_m_per_h"
 
 
 def loop_dem(steps, sweep, candidates=None, target="rop_m_per_h", ucs_dem_mpa=None,
-             cutters_per_track=None, setting_map=None, law="power", **kwargs) -> LoopResult:
+             cutters_per_track=None, setting_map=None, law="power", calibrate=(),
+             **kwargs) -> LoopResult:
     """The loop on a drill-off step table with every step predicted from the DEM.
 
     Parameters
@@ -564,6 +565,12 @@ def loop_dem(steps, sweep, candidates=None, target="rop_m_per_h", ucs_dem_mpa=No
         Step compliance label -> DEM sweep setting.
     law : {"power", "detournay"}
         The surrogate's depth-of-cut law when ``sweep`` is a table or path.
+    calibrate : iterable of str
+        DEM-to-bit constants fitted on the measured steps before any effect is traced:
+        ``dem_scale`` (the level: a 2-D single cutter cannot give a bit's absolute depth
+        of cut) and/or ``tool_benefit`` (the size of the DEM's compliance benefit). They
+        are then part of the initial model, not candidates, so the loop traces only what
+        is left once the DEM's level is set by the data. Default: none (the DEM as it is).
     **kwargs
         Passed to `close_loop`.
 
@@ -574,12 +581,18 @@ def loop_dem(steps, sweep, candidates=None, target="rop_m_per_h", ucs_dem_mpa=No
     InputError
         A compliance setting the sweep does not cover, a missing step column.
     """
-    from .dem_model import DemRopModel, as_surrogate
+    from .dem_model import _DEM_ONLY, DemRopModel, as_surrogate
+    calibrate = tuple(dict.fromkeys(calibrate))
+    bad = [c for c in calibrate if c not in _DEM_ONLY]
+    if bad:
+        raise InputError(f"calibrate: {bad} not among the DEM-to-bit constants "
+                         f"{list(_DEM_ONLY)}")
     model = DemRopModel(target=target, surrogate=as_surrogate(sweep, law),
                         ucs_dem_mpa=ucs_dem_mpa,
                         cutters_per_track=cutters_per_track,
-                        setting_map=tuple(sorted((setting_map or {}).items())))
-    lib = dem_candidates()
+                        setting_map=tuple(sorted((setting_map or {}).items())),
+                        effects=calibrate)
+    lib = [c for c in dem_candidates() if c.name not in calibrate]
     if candidates is not None:
         lib = _select(lib, candidates)
         kwargs.setdefault("generic", "generic" in candidates)

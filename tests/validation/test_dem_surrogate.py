@@ -223,3 +223,30 @@ def test_dem_model_effect_laws_by_hand():
     np.testing.assert_allclose(got, 0.8 * (rigid + 0.5 * (own - rigid)), rtol=1e-12)
     with pytest.raises(InputError, match="takes no constant from measured data"):
         model.calibrate(steps)
+
+
+def test_loop_with_calibrated_dem_level_traces_bit_wear(tmp_path, capsys):
+    """A DEM that cuts 3x too deep (a level the 2-D cutter cannot know): with the level
+    fitted first (``calibrate``), the loop traces the injected wear, not the level."""
+    tab = virtual_step_table(30_900, ("bit_wear",))
+    sweep = _lab_like_sweep(np.random.default_rng(30_901))
+    sweep["doc_mean_m"] *= 3.0
+    res = loop_dem(tab, sweep, calibrate=("dem_scale",), n_boot=50, diagnostics=False)
+    assert res.found[:1] == ["bit_wear"]
+    # the surrogate's power law does not follow the lab's founder-type curve exactly, so
+    # part of the error stays (0.72 -> 0.40 m/h here)
+    assert res.error_final.rmse < 0.75 * res.error_initial.rmse
+    assert "dem_scale" not in set(res.iterations[0].scores["candidate"])
+    assert any(line.startswith("dem_scale:") for line in res.initial_model.describe())
+    # the level fitted on the data is the 1/3 put in (to within the wear and noise)
+    assert res.fit.params["dem_scale"] == pytest.approx(1 / 3, rel=0.15)
+    with pytest.raises(InputError, match=r"calibrate: \['wear'\] not among"):
+        loop_dem(tab, sweep, calibrate=("wear",))
+    # the same through the CLI
+    steps, sw = tmp_path / "steps.csv", tmp_path / "sweep.csv"
+    tab.to_csv(steps, index=False)
+    sweep.to_csv(sw, index=False)
+    rc = main(["loop", str(steps), "--model", "dem", "--dem-sweep", str(sw),
+               "--dem-calibrate", "dem_scale", "--json"])
+    out = json.loads(capsys.readouterr().out)
+    assert rc == 0 and out["found"][:1] == ["bit_wear"]
