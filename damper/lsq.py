@@ -68,8 +68,15 @@ def batched_lstsq(columns, y, labels, n_groups):
     -------
     ndarray, shape (n_groups, k), or a list of them (one per response)
     """
+    labels = np.asarray(labels)
+    n_groups = int(n_groups)
+    # the compiled sums index without bounds checks: a label outside the groups would be
+    # summed into the wrong group (or written out of bounds) rather than refused
+    if labels.size and (labels.min() < 0 or labels.max() >= n_groups):
+        raise ValueError(f"batched_lstsq: labels must be in [0, {n_groups}), got "
+                         f"[{labels.min()}, {labels.max()}]")
     return _grouped_lstsq(columns, y, lambda stack, pairs: label_sums(
-        np.asarray(labels), stack, pairs, int(n_groups)))
+        labels, stack, pairs, n_groups))
 
 
 def range_lstsq(columns, y, bounds):
@@ -91,6 +98,10 @@ def range_lstsq(columns, y, bounds):
     ndarray, shape (g, k), or a list of them (one per response)
     """
     bounds = np.ascontiguousarray(bounds, dtype=np.int64)
+    n = len(y) if isinstance(y, np.ndarray) and y.ndim == 1 else len(y[0])
+    if bounds.size and (bounds[:, 0].min() < 0 or bounds[:, 1].max() > n
+                        or (bounds[:, 1] < bounds[:, 0]).any()):
+        raise ValueError(f"range_lstsq: bounds must satisfy 0 <= start <= stop <= {n}")
     several = not (isinstance(y, np.ndarray) and y.ndim == 1)
     if len(columns) == 3 and isinstance(columns[0], float) and columns[0] == 1.0 \
             and all(isinstance(c, np.ndarray) for c in columns[1:]):

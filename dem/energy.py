@@ -13,7 +13,9 @@ degrees of freedom; ``W_external`` the work of the applied particle loads
 ``E_strain = sum F^2/(2k)`` over contacts (normal and shear),
 intact bonds (normal, shear, bending) and wall contacts; ``E_bonds_broken`` the
 strain energy a bond held when it failed (also recorded per event). The residual
-is the time-integration error, O(dt^2).
+is the time-integration error, O(dt^2); external loads that jump between steps
+leave a larger one of the same order (about 1 % at safety 0.8 for jumps every 20
+steps, 4x smaller at half the step: tests/dem/test_engine_external.py).
 """
 from __future__ import annotations
 

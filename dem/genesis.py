@@ -36,7 +36,8 @@ grown, stressed, cleared of floaters and bonded together in the one vessel, so
 the interface is packed and bonded like the bulk (no wall between the layers).
 The time step and the equilibration budget follow the fine particles. Fine
 particles 3x smaller than the coarse ones cannot pass through the pores of the
-body (the largest disk in the throat of three touching disks of radius R is 0.15 R).
+body (the largest disk in the throat of three touching disks of radius R is 0.15 R);
+beyond about k = 6 the finest can, so the grading is then looser near the interface.
 
 Porosity is the 2D porosity ``1 - (covered area)/(window area)``, measured in the
 interior window two largest radii in from the walls (the band along a wall is
@@ -172,7 +173,7 @@ class GenesisSettings:
             if min(self.fine_layer_m, coarse_h) < 4 * self.r_max_m:
                 raise DemError(f"graded specimen: fine layer {self.fine_layer_m} m and "
                                f"coarse body {coarse_h} m must each be at least 4 coarse "
-                               f"diameters ({4 * self.r_max_m} m) thick")
+                               f"radii, 2 diameters ({4 * self.r_max_m} m) thick")
         size = min(self.width_m, self.height_m) / (self.r_min_m * self.radius_ratio)
         if size < 8:
             raise DemError(f"vessel {self.width_m} m x {self.height_m} m is under 8 "

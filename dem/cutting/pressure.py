@@ -21,7 +21,8 @@ rule: ``lambda = ((m - c_b) x f) / ((c_a - c_b) x f)``, m the mid-point; 1/2
 where that is undefined or outside [0, 1]). Every particle's force therefore
 acts at its centre (no moment on it), each particle gets p times its share of
 the chain, and the forces are statically equivalent to the pressure on the
-polygon.
+polygon (except on a bridging segment where lambda falls back to 1/2: there the
+total force is still exact but its line of action is shifted).
 
 Notes
 -----

@@ -184,6 +184,14 @@ def _builtin(ctx) -> Section:
                     loops.append(("loop_dem", f"ROP vs the DEM surrogate ({where}; its level "
                                   "and compliance benefit fitted on the steps)", dres, steps))
                     ctx.results["loop_dem"] = dres
+                    sur = getattr(dres.initial_model, "surrogate", None)
+                    if sur is not None and sur.n_unsettled > 0.5 * max(sur.n_rows, 1):
+                        s.text(f"DEM loop: {sur.n_unsettled} of {sur.n_rows} DEM runs of the "
+                               "sweep had not settled within the cut (the tool's momentum "
+                               "changed over the window), so the surrogate follows start-up "
+                               "depths of cut, not steady cutting: read the DEM loop's "
+                               "findings as the DEM's misfit, not as evidence about the "
+                               "rig.", "warn")
     else:
         s.gap("drill-off loop: no drill-off log in the campaign")
     table = ctx.results.get("damper_table")

@@ -31,7 +31,8 @@ import pandas as pd
 
 from labdata.errors import InputError
 
-from .dem_surrogate import (PSI_PA, DemSurrogate, dem_step_predictions, dem_ucs_mpa,
+from .dem_surrogate import (PSI_PA, DemSurrogate, _check_cutters, _check_positive,
+                            default_cutters_per_track, dem_step_predictions, dem_ucs_mpa,
                             fit_dem_surrogate, read_dem_sweep)
 from .rom import BOUNCE_LOAD_RATIO, EFFECT_LAWS, BitRockROM, _col, is_rigid
 
@@ -156,9 +157,12 @@ class DemRopModel(BitRockROM):
         elif {"spring_closure", "tool_benefit"} & set(self.effects):
             raise InputError(f"{where}: spring_closure and tool_benefit need a rigid setting "
                              f"in the DEM sweep (swept: {sur.settings})")
-        d["wc"] = d["wob_kN"] / np.maximum(d["cutters"], 1.0)
+        _check_positive(where, {"wob_kN": d["wob_kN"], "rated_rpm": d["rated_rpm"],
+                                "ucs_mpa": d["ucs_mpa"]})
+        _check_cutters(where, d["cutters"])
+        d["wc"] = d["wob_kN"] / d["cutters"]
         d["u"] = self.ucs_dem_mpa / d["ucs_mpa"]
-        d["nt"] = (np.minimum(d["cutters"], 2.0) if self.cutters_per_track is None
+        d["nt"] = (default_cutters_per_track(d["cutters"]) if self.cutters_per_track is None
                    else np.full(len(table), float(self.cutters_per_track)))
         if "bit_bounce" in self.effects:
             d["bounce"] = (d["wob_sd_kN"] / np.maximum(d["wob_kN"], 1e-9) > BOUNCE_LOAD_RATIO) \
@@ -199,6 +203,8 @@ class DemRopModel(BitRockROM):
         return rop
 
     def prediction_interval(self, table, confidence=0.95) -> pd.DataFrame:
-        """The base DEM prediction per step with its seed-scatter interval (no effects)."""
+        """The base DEM prediction per step with its seed-scatter interval (no effects;
+        `BitRockROM`-style constants such as ``dem_scale`` are not in it, so the loop
+        attaches it only to an initial model without effects)."""
         return dem_step_predictions(self.surrogate, table, self.ucs_dem_mpa,
                                     self.cutters_per_track, dict(self.setting_map), confidence)

@@ -86,15 +86,16 @@ def default_sweep_path() -> Path:
 
 def dem_ucs_mpa() -> float:
     """UCS of the calibrated DEM specimen (mean over its seeds). [MPa]"""
+    from dem.materials import calibrated_ledgerwood
     try:
-        from dem.materials import calibrated_ledgerwood
         ach = calibrated_ledgerwood().achieved
-        return float(next(s["mean"] for s in ach["summary"] if s["quantity"] == "ucs_MPa"))
-    except Exception:  # noqa: BLE001 -- no shipped calibration: the documented value
+    except FileNotFoundError:  # no shipped calibration: the documented value
         return _DEM_UCS_FALLBACK_MPA
+    # a calibration file without the UCS summary is an error, not a silent fallback
+    return float(next(s["mean"] for s in ach["summary"] if s["quantity"] == "ucs_MPa"))
 
 
-def check_dem_sweep(table, source="<table>") -> pd.DataFrame:
+def check_dem_sweep(table, source="<table>", line_offset=0) -> pd.DataFrame:
     """Validate a DEM sweep table; return it with a ``setting`` column.
 
     Parameters
@@ -127,13 +128,12 @@ def check_dem_sweep(table, source="<table>") -> pd.DataFrame:
             raw = raw.item() if hasattr(raw, "item") else raw
             raise FormatError(source, f"{c} = {raw!r} must be a "
                                       f"{'non-negative' if c == 'pressure_Pa' else 'positive'}"
-                                      " number (CSV line; header = line 1)", line=i + 2,
-                              channel=c)
+                                      " number", line=i + 2 + line_offset, channel=c)
         t[c] = v
     lab = t["compliance"] if "compliance" in t.columns else t["tool"]
     if lab.isna().any():
         i = int(np.flatnonzero(lab.isna().to_numpy())[0])
-        raise FormatError(source, "empty tool/compliance label", line=i + 2)
+        raise FormatError(source, "empty tool/compliance label", line=i + 2 + line_offset)
     t["setting"] = [str(v) for v in lab]
     return t
 
@@ -153,9 +153,16 @@ def read_dem_sweep(path) -> pd.DataFrame:
         raise FileNotFoundError(f"{path}: no such DEM sweep table")
     try:
         t = pd.read_csv(p, comment="#")
+        # the file's line numbers: the '#' provenance lines above the header are skipped
+        with p.open(encoding="utf-8") as f:
+            offset = 0
+            for raw in f:
+                if not raw.startswith("#"):
+                    break
+                offset += 1
     except (pd.errors.ParserError, UnicodeDecodeError, pd.errors.EmptyDataError) as exc:
         raise FormatError(p, f"not a readable CSV table: {str(exc).splitlines()[0]}") from None
-    return check_dem_sweep(t, str(p))
+    return check_dem_sweep(t, str(p), offset)
 
 
 @dataclass
@@ -196,12 +203,17 @@ class DemSurrogate:
 
     @property
     def lack_of_fit_p(self) -> float:
-        """P-value of the lack-of-fit test: the weights are 1/(seed variance), so the WLS
-        scale is ~F(dof, pure-error dof) when the law fits within the seed scatter (NaN
-        without replicated seeds)."""
-        if self.pure_dof <= 0 or self.dof <= 0:
+        """P-value of the lack-of-fit test (NaN without replicated seeds).
+
+        With weights 1/(seed variance) the weighted pure-error sum of squares is the
+        pure-error dof, so the lack-of-fit sum is ``scale dof - pure_dof`` on
+        ``dof - pure_dof`` degrees of freedom: F = (scale dof - pure_dof) / (dof - pure_dof)
+        against F(dof - pure_dof, pure_dof).
+        """
+        if self.pure_dof <= 0 or self.dof <= self.pure_dof:
             return float("nan")
-        return float(stats.f.sf(self.scale, self.dof, self.pure_dof))
+        f = max(self.scale * self.dof - self.pure_dof, 0.0) / (self.dof - self.pure_dof)
+        return float(stats.f.sf(f, self.dof - self.pure_dof, self.pure_dof))
 
     @property
     def settings(self) -> list:
@@ -377,6 +389,28 @@ def fit_dem_surrogate(sweep, source=None, law="power") -> DemSurrogate:
     return sur
 
 
+def default_cutters_per_track(cutters):
+    """Cutters passing one track per revolution: the lab's 1- or 2-cutter bits put
+    them on the same track; a field bit (more cutters, one per track) has 1. [-]"""
+    n = np.asarray(cutters, float)
+    return np.where(n <= 2.0, n, 1.0)
+
+
+def _check_positive(where, cols):
+    for name, v in cols.items():
+        bad = np.flatnonzero(~(v > 0))
+        if bad.size:
+            raise InputError(f"{where}: column {name!r} must be > 0 (row {int(bad[0])}: "
+                             f"{float(v[bad[0]])!r})")
+
+
+def _check_cutters(where, n_cut):
+    bad = np.flatnonzero(~((n_cut >= 1) & (n_cut == np.round(n_cut))))
+    if bad.size:
+        raise InputError(f"{where}: column 'cutters' must be a whole number >= 1 (row "
+                         f"{int(bad[0])}: {float(n_cut[bad[0]])!r})")
+
+
 def dem_step_predictions(surrogate, steps, ucs_dem_mpa=None, cutters_per_track=None,
                          setting_map=None, confidence=0.95) -> pd.DataFrame:
     """The DEM surrogate's ROP for every drill-off step, with a prediction interval.
@@ -418,6 +452,8 @@ def dem_step_predictions(surrogate, steps, ucs_dem_mpa=None, cutters_per_track=N
     n_cut = _col(steps, "cutters", where)
     rpm = _col(steps, "rated_rpm", where)
     ucs = _col(steps, "ucs_mpa", where)
+    _check_positive(where, {"wob_kN": w, "rated_rpm": rpm, "ucs_mpa": ucs})
+    _check_cutters(where, n_cut)
     p = (_col(steps, "bhp_psi", where) * PSI_PA / 1e6 if "bhp_psi" in steps.columns
          else np.zeros(len(steps)))
     if "compliance" not in steps.columns:
@@ -428,10 +464,10 @@ def dem_step_predictions(surrogate, steps, ucs_dem_mpa=None, cutters_per_track=N
     setting_map = setting_map or {}
     setting = np.array([str(setting_map.get(str(c), c)) for c in steps["compliance"]],
                        dtype=object)
-    wc = w / np.maximum(n_cut, 1.0)
+    wc = w / n_cut
     pr = surrogate.predict_log_doc(setting, wc, p, confidence)
     u = (dem_ucs_mpa() if ucs_dem_mpa is None else float(ucs_dem_mpa)) / ucs
-    nt = (np.minimum(n_cut, 2.0) if cutters_per_track is None
+    nt = (default_cutters_per_track(n_cut) if cutters_per_track is None
           else np.full(len(steps), float(cutters_per_track)))
     k = nt * rpm * 60.0 * u
     lo = np.array([surrogate.wob_range_kN[s][0] for s in setting])

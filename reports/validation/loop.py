@@ -186,7 +186,9 @@ class LoopResult:
                             "residual_final": r1, "measurement_se": se,
                             "z_final": r1 / np.where(scale > 0, scale, np.nan)})
         interval = getattr(self.initial_model, "prediction_interval", None)
-        if callable(interval):  # the DEM's seed scatter as the initial model's uncertainty
+        if callable(interval) and not getattr(self.initial_model, "effects", ()):
+            # the DEM's seed scatter as the initial model's uncertainty (the band is the
+            # bare surrogate's: with constants fitted on the steps it would not apply)
             pi = interval(table, self.settings.get("confidence", 0.95))
             out["model_low_initial"] = pi["rop_lo_m_per_h"].to_numpy()
             out["model_high_initial"] = pi["rop_hi_m_per_h"].to_numpy()
@@ -560,7 +562,8 @@ def loop_dem(steps, sweep, candidates=None, target="rop_m_per_h", ucs_dem_mpa=No
     ucs_dem_mpa : float, optional
         UCS of the DEM specimen (default the calibrated material's). [MPa]
     cutters_per_track : int, optional
-        Cutters per track of the bit (default 2 for the lab's 2-cutter bit). [-]
+        Cutters per track of the bit (default: the cutter count for a 1- or 2-cutter
+        lab bit, else 1, as `reports.validation.dem_surrogate.default_cutters_per_track`). [-]
     setting_map : dict, optional
         Step compliance label -> DEM sweep setting.
     law : {"power", "detournay"}

@@ -308,3 +308,16 @@ def test_fast_pipeline_equals_reference_pipeline(reference_paths):
                 assert vb == pytest.approx(va, rel=tol, abs=1e-12 * max(1.0, abs(va))), key
                 checked += 1
     assert checked > 60
+
+
+def test_grouped_least_squares_refuse_labels_and_ranges_outside_the_data():
+    from damper.lsq import batched_lstsq, range_lstsq
+    x = np.linspace(0.0, 1.0, 10)
+    y = 2.0 * x + 1.0
+    with pytest.raises(ValueError, match=r"labels must be in \[0, 2\), got \[-1, 1\]"):
+        batched_lstsq([1.0, x], y, np.r_[np.zeros(5, int), np.ones(4, int), -1], 2)
+    with pytest.raises(ValueError, match="0 <= start <= stop <= 10"):
+        range_lstsq([1.0, x], y, np.array([[0, 5], [5, 11]]))
+    # in range: each group's line is the exact one
+    coef = batched_lstsq([1.0, x], y, np.r_[np.zeros(5, int), np.ones(5, int)], 2)
+    np.testing.assert_allclose(coef, [[1.0, 2.0], [1.0, 2.0]], rtol=1e-12)

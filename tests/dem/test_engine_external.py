@@ -125,10 +125,11 @@ def test_energy_balance_closes_with_loads():
 
 def test_one_thread_equals_two_threads_with_loads():
     if dem.jit.JIT_DISABLED:
-        return
+        pytest.skip("NUMBA_DISABLE_JIT: the threaded kernels are not compiled")
     import numba
     if numba.config.NUMBA_NUM_THREADS < 2:
-        return
+        pytest.skip(f"needs >= 2 Numba threads (NUMBA_NUM_THREADS="
+                    f"{numba.config.NUMBA_NUM_THREADS})")
     a, sa = _varying_load_run(1)
     b, sb = _varying_load_run(2)
     np.testing.assert_array_equal(a.P, b.P)

@@ -250,3 +250,29 @@ def test_loop_with_calibrated_dem_level_traces_bit_wear(tmp_path, capsys):
                "--dem-calibrate", "dem_scale", "--json"])
     out = json.loads(capsys.readouterr().out)
     assert rc == 0 and out["found"][:1] == ["bit_wear"]
+
+
+def test_field_bit_has_one_cutter_per_track_and_bad_steps_are_refused():
+    sur = fit_dem_surrogate(synthetic_sweep(np.random.default_rng(3)))
+    steps = pd.DataFrame({"wob_kN": [56.0], "cutters": [28], "rated_rpm": [80.0],
+                          "ucs_mpa": [54.32], "compliance": ["rigid"], "bhp_psi": [0.0]})
+    pr = dem_step_predictions(sur, steps, ucs_dem_mpa=54.32)
+    p = sur.params
+    d = np.exp(p["a_rigid"] + p["b_rigid"] * np.log(56.0 / 28))
+    # 28 cutters, one per track: ROP = 1 x d x N x 60
+    np.testing.assert_allclose(pr["rop_m_per_h"], [d * 80 * 60], rtol=1e-12)
+    with pytest.raises(InputError, match=r"column 'ucs_mpa' must be > 0 \(row 0: 0\.0\)"):
+        dem_step_predictions(sur, steps.assign(ucs_mpa=0.0))
+    with pytest.raises(InputError, match=r"'cutters' must be a whole number >= 1 \(row 0"):
+        dem_step_predictions(sur, steps.assign(cutters=0))
+
+
+def test_sweep_errors_give_the_file_line_below_provenance_comments(tmp_path):
+    t = synthetic_sweep(np.random.default_rng(1))
+    t["doc_mean_m"] = t["doc_mean_m"].astype(object)
+    t.loc[1, "doc_mean_m"] = "x"  # the second data row
+    path = tmp_path / "sweep.csv"
+    path.write_text("# provenance line 1\n# provenance line 2\n" + t.to_csv(index=False))
+    # lines: 2 comments, header on line 3, first data row on line 4, the bad one on 5
+    with pytest.raises(FormatError, match=r"sweep\.csv, line 5, channel 'doc_mean_m'"):
+        read_dem_sweep(path)
