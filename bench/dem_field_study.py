@@ -109,6 +109,12 @@ def run(kind, workers, cache, seeds=None, cached_only=False):
                 print(f"cell WOB {w:.4g} kN, BHP {p:.4g} psi, seed {seed} done "
                       f"({(time.perf_counter() - t0) / 60:.1f} min)", flush=True)
         table = run_sweep(sw, cache, workers=workers, progress=False)
+    failed = table.attrs.get("failed", [])
+    if "error" in table:
+        # runs the model refused are named, and left out of the tables and the ship
+        table = table[table["error"].isna()].drop(columns="error").reset_index(drop=True)
+    for msg in failed:
+        print(f"FAILED {msg}", flush=True)
     wall = time.perf_counter() - t0
     load1 = os.getloadavg()
     n = len(table)

@@ -140,4 +140,10 @@ def _sweep(args) -> int:
                             "doc_mean_m", "mse_thesis_Pa",
                             "mrr_m3_s", "rop_m_per_h") if c in table.columns]
         print(table[cols].to_string(index=False))
+    failed = table.attrs.get("failed", [])
+    if failed:
+        # the finished runs are cached and in the table (and --out); the failures are
+        # named one per line, and the exit status says the sweep is incomplete
+        raise DemError(f"{len(failed)} of {len(table)} runs failed (the others are cached "
+                       "and listed above):\n  " + "\n  ".join(failed))
     return 0

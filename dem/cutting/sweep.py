@@ -135,6 +135,13 @@ def run_sweep(sweep, cache, workers=None, scheduler=None, progress=True) -> pd.D
         ``distributed.Client``; the runs then go to that cluster. [-]
     progress : bool
         Show a tqdm progress bar. [-]
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per run (``key`` the input hash). A run that failed with a `DemError`
+        has only its labels and ``error``; the messages, naming each run, are in
+        ``table.attrs["failed"]``.
     """
     from tqdm.auto import tqdm
     cache = Path(cache)
@@ -143,6 +150,8 @@ def run_sweep(sweep, cache, workers=None, scheduler=None, progress=True) -> pd.D
     keys = [run_key(c) for c in cfgs]
     rows = {k: _load(cache, k) for k in keys}
     todo = [(k, c) for k, c in zip(keys, cfgs) if rows[k] is None]
+    cfg_of = dict(todo)
+    failed = []
     bar = tqdm(total=len(cfgs), initial=len(cfgs) - len(todo), disable=not progress,
                desc="dem sweep", unit="run")
     if todo and scheduler is not None:
@@ -153,28 +162,42 @@ def run_sweep(sweep, cache, workers=None, scheduler=None, progress=True) -> pd.D
             futs = {client.submit(run_one, c, key=f"dem-cut-{k}", pure=False): k for k, c in todo}
             for f in das_completed(futs):
                 k = futs[f]
-                row, series = f.result()
-                _store(cache, k, row, series)
-                rows[k] = row
+                _finish(cache, k, f.result, cfg_of[k], rows, failed)
                 bar.update()
         finally:
             if not isinstance(scheduler, Client):
                 client.close()
     elif todo and (workers == 1 or len(todo) == 1):
         for k, c in todo:
-            row, series = run_one(c)
-            _store(cache, k, row, series)
-            rows[k] = row
+            _finish(cache, k, lambda c=c: run_one(c), c, rows, failed)
             bar.update()
     elif todo:
         with ProcessPoolExecutor(max_workers=workers) as ex:
             futs = {ex.submit(run_one, c): k for k, c in todo}
             for f in as_completed(futs):
                 k = futs[f]
-                row, series = f.result()
-                _store(cache, k, row, series)
-                rows[k] = row
+                _finish(cache, k, f.result, cfg_of[k], rows, failed)
                 bar.update()
     bar.close()
     table = pd.DataFrame([dict(rows[k], key=k) for k in keys])
+    if failed:
+        table.attrs["failed"] = failed
     return table
+
+
+def _finish(cache, key, result, cfg, rows, failed):
+    """Store a finished run; a run the model refuses (`DemError`, e.g. a cutter that
+    broke through the specimen) becomes a row with its ``error`` and is not cached, so
+    the rest of the sweep still runs and a later call retries it."""
+    try:
+        row, series = result()
+    except DemError as exc:
+        lab = run_labels(cfg)
+        msg = (f"run {key} ({lab.get('compliance', 'fixed depth')}, bit WOB "
+               f"{lab.get('bit_wob_kN', 'n/a')} kN, {cfg['run']['pressure_MPa']:g} MPa, seed "
+               f"{lab['seed']}): {exc}")
+        rows[key] = dict(lab, pressure_Pa=cfg["run"]["pressure_MPa"] * 1e6, error=str(exc))
+        failed.append(msg)
+        return
+    _store(cache, key, row, series)
+    rows[key] = row

@@ -8,6 +8,7 @@ from dem.cutting import sweep as sweep_mod
 from dem.cutting.config import PSI_PA, parse_run_config, parse_sweep_config
 from dem.cutting_cli import register_cutting
 from dem.errors import DemError
+from reports.cli import main
 
 TINY = """
 [specimen]
@@ -128,6 +129,35 @@ def test_sweep_resumes_from_cache_and_runs_on_dask(tmp_path, monkeypatch):
     # same inputs, same deterministic results on the cluster
     assert t3["key"].tolist() == t1["key"].tolist()
     assert t3["doc_mean_m"].tolist() == pytest.approx(t1["doc_mean_m"].tolist(), rel=1e-12)
+
+
+def test_a_failed_run_is_named_and_the_rest_of_the_sweep_is_kept(tmp_path, monkeypatch,
+                                                                  capsys):
+    sw = parse_sweep_config(TINY_SWEEP, "s.toml")
+    real = sweep_mod.run_one
+
+    def flaky(cfg):
+        if cfg["run"]["pressure_MPa"] > 0:
+            raise DemError("free_surface: no particle under x = 0.01 m; the chain is broken")
+        return real(cfg)
+    monkeypatch.setattr(sweep_mod, "run_one", flaky)
+    t = sweep_mod.run_sweep(sw, tmp_path / "c", workers=1, progress=False)
+    assert len(t) == 2
+    ok, bad = t[t["pressure_Pa"] == 0].iloc[0], t[t["pressure_Pa"] > 0].iloc[0]
+    assert ok["error"] != ok["error"] and ok["doc_mean_m"] >= 0   # NaN: no error
+    assert bad["error"].endswith("the chain is broken") and bad["doc_mean_m"] != bad["doc_mean_m"]
+    (msg,) = t.attrs["failed"]
+    assert "rigid, bit WOB 40.0 kN" in msg and "seed 0" in msg
+    # the finished run is cached, the failed one is not (a later call retries it)
+    assert len(list((tmp_path / "c").glob("*.json"))) == 1
+    # the CLI lists the table, then names the failure and exits 2
+    cfg = tmp_path / "s.toml"
+    cfg.write_text(TINY_SWEEP)
+    rc = main(["dem", "sweep", "--config", str(cfg), "--cache", str(tmp_path / "c"),
+               "--workers", "1", "--no-progress"])
+    cap = capsys.readouterr()
+    assert rc == 2 and "1 of 2 runs failed" in cap.err and "chain is broken" in cap.err
+    assert "rigid" in cap.out
 
 
 def _damper_doc():
