@@ -22,6 +22,7 @@ import datetime as _dt
 import io
 import json
 import re
+import warnings
 
 import numpy as np
 import pandas as pd
@@ -210,9 +211,16 @@ def _segment(body, ch, sep, dec, path, first_line, x_cols):
     else:
         ncols = len(names)
     try:
-        df = pd.read_csv(io.StringIO(data), sep=sep, decimal=dec, engine="c",
-                         header=0 if has_names else None, names=names, na_values=[""],
-                         keep_default_na=False, index_col=False, low_memory=False)
+        with warnings.catch_warnings():
+            # pandas drops the extra fields of a row longer than the names (a warning):
+            # that is lost data, so it is an error here
+            warnings.simplefilter("error", pd.errors.ParserWarning)
+            df = pd.read_csv(io.StringIO(data), sep=sep, decimal=dec, engine="c",
+                             header=0 if has_names else None, names=names, na_values=[""],
+                             keep_default_na=False, index_col=False, low_memory=False)
+    except pd.errors.ParserWarning:
+        raise FormatError(path, f"a row has more fields than the {len(names)} column name(s) "
+                          f"{names}; its extra values would be lost", line=first_line) from None
     except (pd.errors.ParserError, ValueError) as exc:
         m = re.search(r"line (\d+)", str(exc))
         raise FormatError(path, f"wrong number of fields: {exc}".replace("\n", " "),

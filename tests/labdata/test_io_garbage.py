@@ -36,6 +36,16 @@ def test_damaged_text_formats(kind, reader, suffix, data):
         pass
 
 
+def test_lvm_row_longer_than_its_channel_names_is_an_error_not_lost_data():
+    # found by the fuzz test above: junk that turns the channel-name line into one name
+    raw = GOOD["lvm"]
+    buf = io.BytesIO(_damage(raw, 421, b"3808#x61.~B1\n"))
+    buf.name = "damaged.lvm"
+    with pytest.raises(FormatError, match=r"damaged\.lvm, line \d+: a row has more fields "
+                                          r"than the 1 column name\(s\).*would be lost"):
+        read_actuator(buf, qc=False)
+
+
 @settings(max_examples=25, deadline=None)
 @given(cut=st.integers(0, 4000), junk=st.binary(min_size=1, max_size=40))
 def test_damaged_binary_formats(tmp_path_factory, cut, junk):
