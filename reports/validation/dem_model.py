@@ -194,13 +194,7 @@ class DemRopModel(BitRockROM):
         n = d["rated_rpm"]
         if "rpm_sag" in self.effects:
             n = n * (d["rpm"] / n) ** p["theta"]
-        rop = d["nt"] * doc * n * 60.0
-        if "poor_cleaning" in self.effects:
-            rop = rop / (1.0 + p["c_h_per_m"] * rop)
-        for c in self.generic:
-            mu, sd = p[f"_z_{c}"]
-            rop = rop * np.exp(p[f"beta_{c}"] * (d[c] - mu) / sd)
-        return rop
+        return self._rop_effects(d["nt"] * doc * n * 60.0, d, p)
 
     def prediction_interval(self, table, confidence=0.95) -> pd.DataFrame:
         """The base DEM prediction per step with its seed-scatter interval (no effects;

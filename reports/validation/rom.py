@@ -423,7 +423,10 @@ class BitRockROM:
         doc = doc * (1.0 + gm1)
         if "bit_bounce" in self.effects:
             doc = doc * np.where(d["bounce"], 1.0 - p["beta_bounce"], 1.0)
-        rop = 0.06 * doc * n
+        return self._rop_effects(0.06 * doc * n, d, p)
+
+    def _rop_effects(self, rop, d, p):
+        """The effects that act on the ROP itself: regrinding and the generic terms."""
         if "poor_cleaning" in self.effects:
             rop = rop / (1.0 + p["c_h_per_m"] * rop)
         for c in self.generic:
