@@ -39,6 +39,7 @@ import numpy as np
 import pandas as pd
 
 from .conditioning import Conditioned
+from .estimators import _Lazy
 from .lsq import lstsq
 from .numba_kernels import column_std
 from .ols import cluster_ols
@@ -177,11 +178,11 @@ class _TermTable(dict):
     """A dict whose lazy entries (the statsmodels results) are built on first read."""
 
     def set_lazy(self, key, source, attribute):
-        super().__setitem__(key, _LazyEntry(source, attribute))
+        super().__setitem__(key, _Lazy(source, attribute))
 
     def __getitem__(self, key):
         v = super().__getitem__(key)
-        if isinstance(v, _LazyEntry):
+        if isinstance(v, _Lazy):
             v = v.make()
             super().__setitem__(key, v)
         return v
@@ -197,16 +198,6 @@ class _TermTable(dict):
 
     def copy(self):
         return dict(self.items())
-
-
-class _LazyEntry:
-    __slots__ = ("source", "attribute")
-
-    def __init__(self, source, attribute):
-        self.source, self.attribute = source, attribute
-
-    def make(self):
-        return getattr(self.source, self.attribute)
 
 
 _RFS_TERMS = ("x2", "x3", "sign_v")
