@@ -152,10 +152,9 @@ def parse_table(data: bytes, where, json_format=False):
             raise FormatError(where, "a JSON DEM table must be a list of row objects")
         df, notes, offset = pd.DataFrame(rows), [], 0
     else:
+        from reports.validation.dem_surrogate import leading_comment_lines
         lines = text.splitlines()
-        k = 0
-        while k < len(lines) and lines[k].lstrip().startswith("#"):
-            k += 1
+        k = leading_comment_lines(lines)
         notes = [ln.lstrip()[1:].strip() for ln in lines[:k] if ln.lstrip()[1:].strip()]
         try:
             df = pd.read_csv(io.StringIO("\n".join(lines[k:])))

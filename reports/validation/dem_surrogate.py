@@ -57,6 +57,7 @@ https://doi.org/10.1016/0148-9062(92)91041-3
 """
 from __future__ import annotations
 
+import io
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -138,6 +139,15 @@ def check_dem_sweep(table, source="<table>", line_offset=0) -> pd.DataFrame:
     return t
 
 
+def leading_comment_lines(lines) -> int:
+    """How many of `lines` (a table file's, in order) are ``#`` comment lines above the
+    header: the provenance lines of a shipped DEM sweep. [-]"""
+    k = 0
+    while k < len(lines) and lines[k].lstrip().startswith("#"):
+        k += 1
+    return k
+
+
 def read_dem_sweep(path) -> pd.DataFrame:
     """Read a DEM sweep CSV (``bitrock dem sweep`` output) and validate it.
 
@@ -152,16 +162,12 @@ def read_dem_sweep(path) -> pd.DataFrame:
     if not p.is_file():
         raise FileNotFoundError(f"{path}: no such DEM sweep table")
     try:
-        t = pd.read_csv(p, comment="#")
-        # the file's line numbers: the '#' provenance lines above the header are skipped
-        with p.open(encoding="utf-8") as f:
-            offset = 0
-            for raw in f:
-                if not raw.startswith("#"):
-                    break
-                offset += 1
+        text = p.read_text(encoding="utf-8")
+        t = pd.read_csv(io.StringIO(text), comment="#")
     except (pd.errors.ParserError, UnicodeDecodeError, pd.errors.EmptyDataError) as exc:
         raise FormatError(p, f"not a readable CSV table: {str(exc).splitlines()[0]}") from None
+    # the file's line numbers: the '#' provenance lines above the header are skipped
+    offset = leading_comment_lines(text.splitlines())
     return check_dem_sweep(t, str(p), offset)
 
 
