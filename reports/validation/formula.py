@@ -95,19 +95,26 @@ class FormulaModel:
     def describe(self) -> list[str]:
         return [self.formula]
 
-    def cv_predict(self, table, folds, start=None):
-        """Held-out predictions over ``folds``: the design matrix is built once and
-        each fold is an ordinary least-squares solve (the same numbers as refitting
-        the formula, for the stateless terms of a response surface)."""
+    def _design(self, table, return_type):
+        """``(data, y, X)``: the table with x, y added and infinities as missing, and
+        patsy's response and design for the formula (an InputError if it cannot be
+        evaluated)."""
         import patsy
         data = _with_xy(table).replace([np.inf, -np.inf], np.nan)
         try:
-            yv, xm = patsy.dmatrices(self.formula, data, return_type="matrix",
-                                     NA_action="raise")
+            y, x = patsy.dmatrices(self.formula, data, return_type=return_type,
+                                   NA_action="raise")
         except Exception as exc:  # patsy raises several types
             first = (str(exc).strip().splitlines() or [type(exc).__name__])[0]
             raise InputError(f"formula {self.formula!r} cannot be evaluated on the table: "
                              f"{first}") from None
+        return data, y, x
+
+    def cv_predict(self, table, folds, start=None):
+        """Held-out predictions over ``folds``: the design matrix is built once and
+        each fold is an ordinary least-squares solve (the same numbers as refitting
+        the formula, for the stateless terms of a response surface)."""
+        _, yv, xm = self._design(table, "matrix")
         yv = np.asarray(yv, float).ravel()
         xm = np.asarray(xm, float)
         pred = np.full(len(yv), np.nan)
@@ -126,19 +133,11 @@ class FormulaModel:
         InputError
             Missing target, a formula patsy cannot evaluate, or too few rows.
         """
-        import patsy
         import statsmodels.formula.api as smf
         if self.target not in table.columns:
             raise InputError(f"target column {self.target!r} not in the table (columns: "
                              f"{', '.join(map(str, table.columns))})")
-        data = _with_xy(table).replace([np.inf, -np.inf], np.nan)
-        try:
-            y, design = patsy.dmatrices(self.formula, data, return_type="dataframe",
-                                        NA_action="raise")
-        except Exception as exc:  # patsy raises several types
-            first = (str(exc).strip().splitlines() or [type(exc).__name__])[0]
-            raise InputError(f"formula {self.formula!r} cannot be evaluated on the table: "
-                             f"{first}") from None
+        data, y, design = self._design(table, "dataframe")
         if len(y) <= design.shape[1]:
             raise InputError(f"formula {self.formula!r}: {len(y)} rows for "
                              f"{design.shape[1]} terms; need more rows than terms")
