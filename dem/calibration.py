@@ -233,37 +233,45 @@ def _records_frame(rec):
                                       "platen_force_N", "bonds_broken"])
 
 
-def _load(sim, top, bottom, rate, h0, area_fn, lateral_fn, lateral_stress_fn,
-          stop_fraction, max_strain, every, servo=None, min_broken=1):
+def _load(sim, top, bottom, rate, h0, stress_fn, lateral_fn, stop_fraction, max_strain,
+          every, servo=None, sub=1, min_broken=1):
     """Move the platens together at ``rate * h0`` in total until the stress has
-    dropped to ``stop_fraction`` of its peak (or ``max_strain``)."""
+    dropped to ``stop_fraction`` of its peak (or ``max_strain``).
+
+    ``stress_fn(sim, platen_force_N) -> (axial, lateral)`` stresses [Pa]; ``servo(sim)``
+    (the biaxial side walls) runs every `every` steps and a curve point is taken every
+    `sub` of those.
+    """
     v = 0.5 * rate * h0
     sim.walls.set_velocity(top, 0.0, -v)
     sim.walls.set_velocity(bottom, 0.0, v)
     seg = sim.walls.segments_m
     gap0 = seg[top, 1] - seg[bottom, 1]
     rec = []
-    state = {"peak": 0.0}
+    state = {"peak": 0.0, "k": 0}
     t0 = sim.time_s
 
     def cb(s):
         if servo is not None:
             servo(s)
+        state["k"] += 1
+        if state["k"] % sub:
+            return False
         seg = s.walls.segments_m
         f = s.walls.force_N
         gap = seg[top, 1] - seg[bottom, 1]
         eps = (gap0 - gap) / gap0
         force = 0.5 * (f[top, 1] - f[bottom, 1])
-        sig = force / area_fn(s)
-        rec.append((s.time_s - t0, eps, lateral_fn(s), sig / 1e6, lateral_stress_fn(s) / 1e6,
-                    force, s.n_bonds_broken))
+        sig, lat = stress_fn(s, force)
+        rec.append((s.time_s - t0, eps, lateral_fn(s), sig / 1e6, lat / 1e6, force,
+                    s.n_bonds_broken))
         state["peak"] = max(state["peak"], sig)
         if eps > max_strain:
             return True
         # a drop counts as failure only once bonds break (seating noise does not)
         return s.n_bonds_broken >= min_broken and sig < stop_fraction * state["peak"]
 
-    n_max = int(math.ceil(max_strain / rate / sim.dt_s)) + every
+    n_max = int(math.ceil(max_strain / rate / sim.dt_s)) + every * sub
     steps = sim.run(n_max, callback=cb, every=every)
     return _records_frame(rec), steps
 
@@ -327,11 +335,10 @@ def ucs_test(specimen: Specimen, material: Material, strain_rate_per_s=0.5,
     expected_peak = material.bond.tensile_strength_Pa / material.contact.modulus_Pa
     every = max(int(expected_peak / rate / sim.dt_s / n_records), 1)
     curve, steps = _load(
-        sim, top, bottom, rate, height, area_fn=lambda s: width * t,
+        sim, top, bottom, rate, height, stress_fn=lambda s, f: (f / (width * t), 0.0),
         lateral_fn=lambda s: float(s.state.x_m[right].mean() - s.state.x_m[left].mean())
         / w0 - 1.0,
-        lateral_stress_fn=lambda s: 0.0, stop_fraction=stop_fraction,
-        max_strain=max_strain, every=every)
+        stop_fraction=stop_fraction, max_strain=max_strain, every=every)
     return _finish("ucs", curve, sim, specimen, rate, steps, t_start, 0.0, every)
 
 
@@ -407,9 +414,8 @@ def brazilian_test(specimen: Specimen, material: Material, diameter_m=None,
     expected = 2 * material.bond.tensile_strength_Pa / material.contact.modulus_Pa
     every = max(int(expected / rate / sim.dt_s / n_records), 1)
     curve, steps = _load(sim, top, bottom, rate, d,
-                         area_fn=lambda s: 0.5 * math.pi * d * t,
-                         lateral_fn=lambda s: float("nan"),
-                         lateral_stress_fn=lambda s: 0.0, stop_fraction=stop_fraction,
+                         stress_fn=lambda s, f: (f / (0.5 * math.pi * d * t), 0.0),
+                         lateral_fn=lambda s: float("nan"), stop_fraction=stop_fraction,
                          max_strain=max_strain, every=every,
                          min_broken=max(1, int(min_broken_fraction * len(st.bonds))))
     res = _finish("brazilian", curve, sim, disk, rate, steps, t_start, 0.0, every)
@@ -516,46 +522,11 @@ def biaxial_test(specimen: Specimen, material: Material, confining_stress_Pa,
     h0, w0 = gaps(sim)
     expected_peak = (material.bond.tensile_strength_Pa + 3 * p) / material.contact.modulus_Pa
     sub = max(int(expected_peak / rate / dt / n_records / servo_every), 1)
-    curve, steps = _load_with_servo(sim, top, bottom, rate, h0,
-                                    lambda s: gaps(s)[1] / w0 - 1.0, stresses, servo_sides,
-                                    stop_fraction, max_strain, servo_every, sub)
+    curve, steps = _load(sim, top, bottom, rate, h0, lambda s, f: stresses(s),
+                         lambda s: gaps(s)[1] / w0 - 1.0, stop_fraction, max_strain,
+                         servo_every, servo=servo_sides, sub=sub)
     return _finish("biaxial", curve, sim, specimen, rate, steps, t_start, p,
                    servo_every * sub)
-
-
-def _load_with_servo(sim, top, bottom, rate, h0, lateral, stresses, servo_hook,
-                     stop_fraction, max_strain, servo_every, sub):
-    """Like `_load`, with the side-wall servo every `servo_every` steps and a curve
-    point every `sub` servo updates."""
-    v = 0.5 * rate * h0
-    sim.walls.set_velocity(top, 0.0, -v)
-    sim.walls.set_velocity(bottom, 0.0, v)
-    seg = sim.walls.segments_m
-    gap0 = seg[top, 1] - seg[bottom, 1]
-    rec = []
-    st = {"peak": 0.0, "k": 0}
-    t0 = sim.time_s
-
-    def cb(s):
-        servo_hook(s)
-        st["k"] += 1
-        if st["k"] % sub:
-            return False
-        seg = s.walls.segments_m
-        gap = seg[top, 1] - seg[bottom, 1]
-        eps = (gap0 - gap) / gap0
-        sy, sx = stresses(s)
-        f = s.walls.force_N
-        rec.append((s.time_s - t0, eps, lateral(s), sy / 1e6, sx / 1e6,
-                    0.5 * (f[top, 1] - f[bottom, 1]), s.n_bonds_broken))
-        st["peak"] = max(st["peak"], sy)
-        if eps > max_strain:
-            return True
-        return s.n_bonds_broken > 0 and sy < stop_fraction * st["peak"]
-
-    n_max = int(math.ceil(max_strain / rate / sim.dt_s)) + servo_every * sub
-    steps = sim.run(n_max, callback=cb, every=servo_every)
-    return _records_frame(rec), steps
 
 
 def quasi_static_check(specimen: Specimen, material: Material, strain_rate_per_s=0.5,
