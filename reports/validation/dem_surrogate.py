@@ -73,7 +73,6 @@ __all__ = ["DEM_SWEEP_COLUMNS", "DemSurrogate", "read_dem_sweep", "check_dem_swe
 
 DEM_SWEEP_COLUMNS = ("tool", "wob_N", "pressure_Pa", "seed", "doc_mean_m")
 PSI_PA = 6894.757293168
-_DEM_UCS_FALLBACK_MPA = 54.32  # calibrated_ledgerwood().achieved summary mean (5 seeds)
 UNSETTLED_FRACTION = 0.2  # |fy_momentum_term_fraction| above which a DEM tool had not settled
 _DOC_FLOOR_MM = 1e-6  # below the threshold the linear law gives no cut: a floor keeps ln d finite
 LAWS = ("power", "detournay")
@@ -86,14 +85,21 @@ def default_sweep_path() -> Path:
 
 
 def dem_ucs_mpa() -> float:
-    """UCS of the calibrated DEM specimen (mean over its seeds). [MPa]"""
+    """UCS of the calibrated DEM specimen (mean over its seeds). [MPa]
+
+    Raises
+    ------
+    dem.errors.DemError
+        The shipped calibration is missing or unreadable, or holds no UCS summary.
+    """
+    from dem.errors import DemError
     from dem.materials import calibrated_ledgerwood
-    try:
-        ach = calibrated_ledgerwood().achieved
-    except FileNotFoundError:  # no shipped calibration: the documented value
-        return _DEM_UCS_FALLBACK_MPA
-    # a calibration file without the UCS summary is an error, not a silent fallback
-    return float(next(s["mean"] for s in ach["summary"] if s["quantity"] == "ucs_MPa"))
+    ach = calibrated_ledgerwood().achieved or {}
+    for s in ach.get("summary", []):
+        if s.get("quantity") == "ucs_MPa":
+            return float(s["mean"])
+    raise DemError("the shipped calibrated Ledgerwood material has no 'ucs_MPa' entry in "
+                   "its achieved summary: the DEM specimen's strength is unknown")
 
 
 def check_dem_sweep(table, source="<table>", line_offset=0) -> pd.DataFrame:

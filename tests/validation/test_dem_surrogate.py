@@ -276,3 +276,19 @@ def test_sweep_errors_give_the_file_line_below_provenance_comments(tmp_path):
     # lines: 2 comments, header on line 3, first data row on line 4, the bad one on 5
     with pytest.raises(FormatError, match=r"sweep\.csv, line 5, channel 'doc_mean_m'"):
         read_dem_sweep(path)
+
+
+def test_dem_ucs_comes_from_the_shipped_calibration(monkeypatch):
+    import dataclasses
+
+    import dem.materials
+    from dem.errors import DemError
+    from reports.validation.dem_surrogate import dem_ucs_mpa
+    mat = dem.materials.calibrated_ledgerwood()
+    ucs = [s["mean"] for s in mat.achieved["summary"] if s["quantity"] == "ucs_MPa"]
+    assert dem_ucs_mpa() == ucs[0]
+    # a calibration without its UCS summary is an error, not a silent default
+    monkeypatch.setattr(dem.materials, "calibrated_ledgerwood",
+                        lambda: dataclasses.replace(mat, achieved={}))
+    with pytest.raises(DemError, match="no 'ucs_MPa' entry"):
+        dem_ucs_mpa()
