@@ -591,13 +591,12 @@ def dem_ucs_MPa(configured=0.0, predictions=None):
         v = pd.to_numeric(predictions["ucs_MPa"], errors="coerce").dropna()
         if len(v):
             return float(v.mean()), "the table's ucs_MPa"
+    from dem.errors import DemError
+    from reports.validation.dem_surrogate import dem_ucs_mpa
     try:
-        from importlib import resources
-        cal = json.loads(resources.files("dem").joinpath(CALIBRATION_RESOURCE).read_text())
-        ucs = next(q["mean"] for q in cal["achieved"]["summary"] if q["quantity"] == "ucs_MPa")
-        return float(ucs), f"mean achieved UCS over the seeds of the shipped calibration " \
-                           f"dem/{CALIBRATION_RESOURCE}"
-    except (OSError, KeyError, StopIteration, TypeError, ValueError, ModuleNotFoundError):
+        return dem_ucs_mpa(), ("mean achieved UCS over the seeds of the shipped calibration "
+                               f"dem/{CALIBRATION_RESOURCE}")
+    except DemError:
         return math.nan, "unknown"
 
 
