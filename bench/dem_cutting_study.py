@@ -11,7 +11,9 @@
                                                   [--bond-strength-factors FT FC]
     python bench/dem_cutting_study.py speed       [--specimen NAME] --depths-mm D
                                                   --speed-m-s V1 V2 ...
-    python bench/dem_cutting_study.py transition  [--fine-factors 2 3] [--depths-mm ...]
+    python bench/dem_cutting_study.py transition  [--fine-factors 5 7 10] [--depths-mm ...]
+                                                  [--specimen-size-mm W H F] [--run-seeds ...]
+    python bench/dem_cutting_study.py regimes     --csv-in A.csv [B.csv ...] [--ucs-mpa U]
     python bench/dem_cutting_study.py convergence [--depths-mm D] [--fine-factors K KF]
     python bench/dem_cutting_study.py finesize    [--fine-factor K]
     python bench/dem_cutting_study.py brittleness [--ucs-fine --fine-factor K --seeds ...]
@@ -328,13 +330,15 @@ set_material("calibrated_ledgerwood")
 _SPECIMENS = {}
 SAVE_SPECIMEN = None   # `--save-specimen`: where a specimen made by genesis is written
 PROFILE_MM = None      # `--profile-mm`: bin of the force profile along each cut [mm]
+POROSITY_TOLERANCE = None  # `--porosity-tolerance`: genesis's accepted porosity miss [-]
 GAP_MIN_MM = 0.1       # shortest force-free gap counted by the profile [mm]
 
 
-def get_specimen(name, fine_factor=None, size_mm=None):
+def get_specimen(name, fine_factor=None, size_mm=None, genesis_seed=0):
     """A shipped specimen, or a graded one of another fine factor and, optionally,
-    another size ``(width, height, fine layer)`` in mm (genesis, seed 0, cached)."""
-    key = (name, fine_factor, None if size_mm is None else tuple(size_mm))
+    another size ``(width, height, fine layer)`` in mm (genesis, `genesis_seed`,
+    cached)."""
+    key = (name, fine_factor, None if size_mm is None else tuple(size_mm), genesis_seed)
     if key not in _SPECIMENS:
         if name.endswith(".npz"):
             from dem.genesis import Specimen
@@ -345,17 +349,20 @@ def get_specimen(name, fine_factor=None, size_mm=None):
             s = specimen_settings(name)
             if fine_factor is not None:
                 s = dataclasses.replace(s, fine_factor=float(fine_factor))
+            if POROSITY_TOLERANCE is not None:
+                s = dataclasses.replace(s, porosity_tolerance=float(POROSITY_TOLERANCE))
             if size_mm is not None:
                 # mm -> m by division: 2.6 / 1e3 is the double 2.6e-3, 2.6 * 1e-3 is not,
                 # and genesis is chaotic in the last bit of its inputs
                 w, h, f = (float(v) / 1e3 for v in size_mm)
                 s = dataclasses.replace(s, width_m=w, height_m=h, fine_layer_m=f)
             t0 = time.time()
-            _SPECIMENS[key] = make_specimen(s, seed=0)
+            _SPECIMENS[key] = make_specimen(s, seed=genesis_seed)
             if SAVE_SPECIMEN:
                 _SPECIMENS[key].to_npz(SAVE_SPECIMEN)
             print(f"[genesis] {name} fine factor {s.fine_factor:g}, {s.width_m * 1e3:g} x "
-                  f"{s.height_m * 1e3:g} mm, fine layer {s.fine_layer_m * 1e3:g} mm: "
+                  f"{s.height_m * 1e3:g} mm, fine layer {s.fine_layer_m * 1e3:g} mm, "
+                  f"genesis seed {genesis_seed}: "
                   f"{_SPECIMENS[key].n_particles} particles, {time.time() - t0:.0f} s",
                   flush=True)
     return _SPECIMENS[key]
@@ -480,7 +487,7 @@ def _kw(a):
 
 def study_scratch(a):
     sp = get_specimen(a.specimen, fine_factor=a.specimen_fine_factor,
-                      size_mm=a.specimen_size_mm)
+                      size_mm=a.specimen_size_mm, genesis_seed=a.specimen_seed)
     every = []
     for v in a.speed_m_s:
         for sf in a.safety:
@@ -495,6 +502,8 @@ def study_scratch(a):
                     print(f"[{a.specimen} V={v:g} sf={sf:g}] d={d:g} mm over seeds "
                           f"{a.run_seeds}: eps/UCS {e.mean():.2f} +- {e.std(ddof=1):.2f}, "
                           f"Fs {f.mean():.2f} +- {f.std(ddof=1):.2f} kN/m", flush=True)
+    print_regimes(f"[{a.specimen}]", [r["depth_mm"] * 1e-3 for r in every],
+                  [r["fs_mean_N"] for r in every])
     if a.csv:
         # one row per cut (summary columns, unit-suffixed), for
         # reports.validation.axial.fit_from_dem_cuts
@@ -503,6 +512,55 @@ def study_scratch(a):
         t["depth_m"] = t["depth_mm"] * 1e-3
         t["material"] = MAT.name
         t.to_csv(a.csv, index=False)
+
+
+def print_regimes(tag, depth_m, fs_N_m, n_boot=1000):
+    """The two-regime fit (`dem.cutting.scratch_regimes`) of the cuts, if it can
+    be made (at least 3 distinct depths, every cut touched the rock)."""
+    from dem.cutting import scratch_regimes
+    from dem.errors import DemError
+    try:
+        g = scratch_regimes(depth_m, fs_N_m, n_boot=n_boot, seed=0)
+    except DemError as e:
+        print(f"{tag} regimes: no fit ({e})", flush=True)
+        return None
+    lo, hi = g.depth_ci_m
+    d = np.asarray(depth_m, float)
+    if g.transition_resolved:
+        state = "resolved"
+    elif g.transition_depth_m >= d.max():
+        state = "NOT resolved: beyond the deepest cut (a lower bound)"
+    elif g.transition_depth_m <= d.min():
+        state = "NOT resolved: at or shallower than the shallowest cut (no plateau)"
+    else:
+        state = "NOT resolved: the plateau alone is not rejected"
+    print(f"{tag} regimes over {len(depth_m)} cuts: plateau eps {g.intrinsic_energy_Pa / 1e6:.1f}"
+          f" MPa ({g.intrinsic_energy_Pa / 1e6 / UCS_MPA:.2f} UCS), transition depth d* "
+          f"{g.transition_depth_m * 1e3:.3f} mm {state}, 90 % bootstrap interval "
+          f"{lo * 1e3:.3f}-{hi * 1e3:.3f} mm (over the "
+          f"{round(n_boot * (1 - g.unresolved_fraction))} of {n_boot} resamples that resolve "
+          f"one), plateau-only p {g.plateau_p_value:.3f}, {g.n_ductile} cuts on the plateau, rms log "
+          f"residual {g.rms_log_residual:.3f}", flush=True)
+    return g
+
+
+def study_regimes(a):
+    """`regimes --csv-in A.csv [B.csv ...]`: the two-regime fit of cuts written by
+    `scratch --csv`, per file and over all of them (UCS from --ucs-mpa)."""
+    import pandas as pd
+    if not a.csv_in:
+        raise SystemExit("regimes needs --csv-in FILE.csv [...] (written by scratch --csv)")
+    tables = []
+    for name in a.csv_in:
+        t = pd.read_csv(name)
+        missing = {"depth_m", "fs_mean_N"} - set(t.columns)
+        if missing:
+            raise SystemExit(f"{name}: no column(s) {sorted(missing)}; is it a scratch --csv file?")
+        print_regimes(f"[{name}]", t["depth_m"].to_numpy(), t["fs_mean_N"].to_numpy())
+        tables.append(t)
+    if len(tables) > 1:
+        t = pd.concat(tables)
+        print_regimes("[all files]", t["depth_m"].to_numpy(), t["fs_mean_N"].to_numpy())
 
 
 def study_speed(a):
@@ -518,52 +576,34 @@ def study_speed(a):
             for r in rows), flush=True)
 
 
-def transition_depth(depths, eps, drop=0.25, n_plateau=2):
-    """Depth at which eps has fallen by `drop` from the plateau of the shallowest
-    `n_plateau` depths (log-linear interpolation); NaN if it never does."""
-    d = np.asarray(depths, float)
-    e = np.asarray(eps, float)
-    plateau = float(np.max(e[:n_plateau]))
-    level = (1 - drop) * plateau
-    k0 = int(np.argmax(e[:n_plateau]))
-    for k in range(k0 + 1, d.size):
-        if e[k] <= level:
-            f = (e[k - 1] - level) / (e[k - 1] - e[k])
-            return float(np.exp(np.log(d[k - 1]) + f * (np.log(d[k]) - np.log(d[k - 1])))), plateau
-    return float("nan"), plateau
-
-
-def two_segment(d, fs):
-    """Break point of a continuous two-segment line fit of Fs(d) (grid search)."""
-    best = (np.inf, float("nan"))
-    for c in np.linspace(d[1], d[-2], 60):
-        A = np.c_[d, np.ones_like(d), np.clip(d - c, 0, None)]
-        coef, *_ = np.linalg.lstsq(A, fs, rcond=None)
-        sse = float(np.sum((fs - A @ coef) ** 2))
-        if sse < best[0]:
-            best = (sse, c, coef)
-    return best[1], best[2]
-
-
 def study_transition(a):
+    """Per fine factor: the UCS of an all-fine specimen (genesis seed 0), a graded
+    specimen re-made at that fine factor (``--specimen-size-mm``, ``--specimen-seed``),
+    the depth series over the run seeds, and the two-regime fit
+    (`dem.cutting.scratch_regimes`); then d* against the mean fine diameter."""
     out = []
     for k in a.fine_factors:
-        sp = get_specimen(a.specimen, fine_factor=k)
-        rmean = 0.5 * (1 + 1.8) * 0.35 / k
+        if a.ucs_mpa is None:
+            measure_fine_ucs(k, [0])
+        sp = get_specimen(a.specimen, fine_factor=k, size_mm=a.specimen_size_mm,
+                          genesis_seed=a.specimen_seed)
+        rmean = 0.5 * (1 + 1.8) * 0.35 / k      # Ledgerwood's R_min 0.35 mm, R_max/R_min 1.8
         tag = f"[transition k={k:g} mean fine diameter {2 * rmean:.3f} mm]"
-        rows = depth_table(sp, a.depths_mm, tag, speed=a.speed_m_s[0], **_kw(a))
-        eps = [r["specific_energy_Pa"] for r in rows]
-        dstar, plateau = transition_depth(a.depths_mm, eps)
-        d = np.array(a.depths_mm)
-        fs = np.array([r["fs_mean_N"] for r in rows])
-        c, coef = two_segment(d, fs) if d.size >= 4 else (float("nan"), None)
-        print(f"{tag} plateau eps {plateau / 1e6:.1f} MPa; transition depth (25 % drop) "
-              f"{dstar:.2f} mm = {dstar / (2 * rmean):.1f} mean fine diameters; "
-              f"two-segment break {c:.2f} mm", flush=True)
-        out.append((k, 2 * rmean, dstar, c))
-    print("[transition] fine factor, mean diameter [mm], d* (25 % drop) [mm], "
-          "two-segment break [mm]: " + "; ".join(f"{k:g}, {dm:.3f}, {ds:.2f}, {c:.2f}"
-                                                for k, dm, ds, c in out))
+        rows = [r for seed in a.run_seeds
+                for r in depth_table(sp, a.depths_mm, tag, speed=a.speed_m_s[0], seed=seed,
+                                     **_kw(a))]
+        g = print_regimes(tag, [r["depth_mm"] * 1e-3 for r in rows],
+                          [r["fs_mean_N"] for r in rows])
+        out.append((k, 2 * rmean, UCS_MPA, g))
+    print("[transition] fine factor, mean fine diameter [mm], UCS [MPa], d* [mm] (90 % "
+          "interval), resolved:")
+    for k, dm, ucs, g in out:
+        if g is None:
+            print(f"  {k:g}, {dm:.3f}, {ucs:.1f}: no fit")
+        else:
+            lo, hi = g.depth_ci_m
+            print(f"  {k:g}, {dm:.3f}, {ucs:.1f}, {g.transition_depth_m * 1e3:.3f} "
+                  f"({lo * 1e3:.3f}-{hi * 1e3:.3f}), {g.transition_resolved}")
 
 
 def study_convergence(a):
@@ -706,7 +746,9 @@ def study_tool(a):
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("study", choices=["scratch", "speed", "transition", "convergence",
-                                      "finesize", "brittleness", "tool"])
+                                      "finesize", "brittleness", "tool", "regimes"])
+    ap.add_argument("--csv-in", nargs="+", default=None,
+                    help="regimes: scratch --csv files to fit together")
     ap.add_argument("--specimen", default="ledgerwood_graded_seed0")
     ap.add_argument("--material", default="calibrated_ledgerwood",
                     help="named material (dem.materials.MATERIALS), e.g. "
@@ -743,11 +785,19 @@ def main():
     ap.add_argument("--lattice-nx", type=int, default=0,
                     help="tool study on a long bonded hex lattice of this many columns")
     ap.add_argument("--specimen-fine-factor", type=float, default=None,
-                    help="scratch: the specimen re-made by genesis (seed 0) with this "
-                         "fine factor (default: the shipped one)")
+                    help="scratch: the specimen re-made by genesis (--specimen-seed) with "
+                         "this fine factor (default: the shipped one)")
+    ap.add_argument("--specimen-seed", type=int, default=0,
+                    help="scratch, transition: genesis seed of a re-made specimen (genesis refuses a "
+                         "packing whose porosity misses its band: try another seed)")
+    ap.add_argument("--porosity-tolerance", type=float, default=None,
+                    help="scratch, transition: accept a re-made specimen whose 2D porosity misses "
+                         "genesis's target by up to this (default GenesisSettings' 0.02; "
+                         "graded packings 12 mm wide pack to 0.13-0.14)")
     ap.add_argument("--specimen-size-mm", type=float, nargs=3, default=None,
                     metavar=("WIDTH", "HEIGHT", "FINE_LAYER"),
-                    help="scratch: the specimen re-made by genesis (seed 0) at this size")
+                    help="scratch, transition: the specimen re-made by genesis "
+                         "(--specimen-seed) at this size")
     ap.add_argument("--rolling-friction", type=float, default=None,
                     help="rolling friction mu_r of the contacts (ContactParams."
                          "rolling_friction); the UCS is then measured at the cutting "
@@ -778,8 +828,9 @@ def main():
                     help="multiply the bond tensile strength by FT and the cohesion by FC "
                          "(not recalibrated; brittleness --ucs-fine measures the result)")
     a = ap.parse_args()
-    global SAVE_SPECIMEN, UCS_MPA, PROFILE_MM
+    global SAVE_SPECIMEN, UCS_MPA, PROFILE_MM, POROSITY_TOLERANCE
     SAVE_SPECIMEN = a.save_specimen
+    POROSITY_TOLERANCE = a.porosity_tolerance
     PROFILE_MM = a.profile_mm
     set_material(a.material)
     if a.fracture_energy_factor is not None:
@@ -798,11 +849,22 @@ def main():
             raise SystemExit("brittleness of a modified material (--rolling-friction, "
                              "--fracture-energy-factor, --bond-strength-factors) needs "
                              "--ucs-fine: its UCS is measured there")
+    elif a.study == "transition":
+        # the UCS belongs to each fine factor: measured per factor in the study
+        if a.ucs_mpa is not None:
+            if len(a.fine_factors) != 1:
+                raise SystemExit("transition: --ucs-mpa is one fine factor's UCS; give one "
+                                 "--fine-factors value with it, or leave it out to measure "
+                                 "each factor's")
+            UCS_MPA = float(a.ucs_mpa)
     elif a.ucs_mpa is not None:
         UCS_MPA = float(a.ucs_mpa)
     elif a.ucs_fine or modified:
         # a modified material is compared with its own UCS, never the calibration's
         measure_fine_ucs(a.fine_factor, a.seeds)
+    if a.study == "regimes":
+        print(f"regimes: eps compared with UCS {UCS_MPA:.1f} MPa", flush=True)
+        return study_regimes(a)
     print(f"material {MAT.name} (UCS {UCS_MPA:.1f} MPa, fracture energy "
           f"{MAT.bond.fracture_energy_J_m2} J/m^2)", flush=True)
     {"scratch": study_scratch, "speed": study_speed, "transition": study_transition,

@@ -3,7 +3,8 @@
 Modules: `tool` (rigid and pVARD tool models), `pressure` (mud pressure on the
 mud/rock interface flooded from the borehole), `environment` (specimen, walls, cutter, run loop),
 `cleaning` (deletion of loose particles and fragments), `outputs` (DOC, removed
-area, MRR, MSE, ROP, vibration, crack events, fragments), `config` (TOML run and
+area, MRR, MSE, ROP, vibration, crack events, fragments), `scratch` (ductile
+and brittle regimes of fixed-depth cuts, the transition depth), `config` (TOML run and
 sweep files with units in the keys), `build` (a run from a config, on a
 shipped calibrated specimen), `specimens` (the registry of shipped specimens: uniform
 and graded), `sweep` (WOB x BHP x tool, parallel, cached,
@@ -25,10 +26,12 @@ from .outputs import (dominant_frequency_hz, force_balance, mse_energy_Pa, mse_t
 from .pressure import (MudSurface, PressureLoad, closed_surface, free_surface, mud_forces,
                        mud_surface, pressure_forces, surface_chain_forces)
 from .cleaning import Cleaning
+from .scratch import ScratchRegimes, scratch_regimes
 from .tool import CurveSpring, LinearSpring, PvardTool, RigidTool
 
 __all__ = ["Cutter", "CuttingRun", "CutResult", "RigidTool", "PvardTool", "LinearSpring",
            "CurveSpring", "Cleaning", "PressureLoad", "MudSurface", "mud_surface", "mud_forces",
            "closed_surface", "free_surface", "surface_chain_forces", "pressure_forces",
            "removed_area_m2", "mse_thesis_Pa", "mse_energy_Pa", "rop_m_per_h",
-           "dominant_frequency_hz", "force_balance", "summarize"]
+           "dominant_frequency_hz", "force_balance", "summarize", "ScratchRegimes",
+           "scratch_regimes"]

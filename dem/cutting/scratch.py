@@ -1,0 +1,211 @@
+"""Ductile and brittle regimes of a fixed-depth scratch: the transition depth.
+
+In a scratch test the cutting force per unit width grows with the depth of cut
+d in two regimes (Richard et al. 2012, Rock Mech Rock Eng 45:3,
+doi:10.1007/s00603-012-0251-1; Huang & Detournay 2008, Int J Geomech 8:1):
+
+- ductile, shallow: ``Fs / w = eps d``, the intrinsic specific energy eps close
+  to the rock's UCS;
+- brittle, deep: ``Fs / w = beta sqrt(d)``, beta proportional to the fracture
+  toughness K_Ic, so the specific energy ``Fs / (w d)`` falls as ``d^(-1/2)``.
+
+The two asymptotes cross at the transition depth ``d* = (beta / eps)^2``, of
+the order of the ductile length ``(K_Ic / UCS)^2``. `scratch_regimes` fits the
+model ``Fs / (w d) = eps min(1, sqrt(d* / d))`` to measured cuts by least
+squares in log space (every cut weighs by its relative error, so the deep cuts
+do not dominate): for a trial d* the best eps is closed-form, and d* is found
+by a grid over the depth range refined by a bounded scalar search. When the
+best d* lies beyond the deepest cut the data show no brittle branch
+(``transition_resolved`` False, d* only a lower bound); when it lies at or
+below the shallowest cut they show no ductile plateau.
+
+The two-regime model always fits at least as well as a plateau alone, so a d*
+inside the range is not yet evidence of a brittle branch: scatter about a
+plateau puts one there too. The fit is therefore tested against the plateau
+(one parameter fewer) by an F test on the log residuals,
+``F = (SSE_plateau - SSE) / (SSE / (n - 2))`` on (1, n - 2) degrees of freedom,
+and the transition counts as resolved only when d* lies inside the cut range
+and the plateau is rejected at `alpha`.
+
+A pairs bootstrap over the cuts (``n_boot``, seeded) gives a percentile
+interval of d*; resamples whose transition is not resolved (by the same two
+conditions) count as unresolved and are reported as a fraction, not dropped
+silently.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy import stats
+from scipy.optimize import minimize_scalar
+
+from ..errors import DemError
+
+__all__ = ["ScratchRegimes", "scratch_regimes"]
+
+
+@dataclass(frozen=True)
+class ScratchRegimes:
+    """The two-regime fit of a depth series of scratch cuts.
+
+    Attributes
+    ----------
+    intrinsic_energy_Pa : float
+        eps, the specific energy of the ductile plateau. [Pa]
+    transition_depth_m : float
+        d*, where the ductile and brittle asymptotes cross; a lower bound when
+        `transition_resolved` is False and the fit put it beyond the deepest cut. [m]
+    brittle_coefficient_Pa_m05 : float
+        beta = eps sqrt(d*), the brittle branch ``Fs / w = beta sqrt(d)``. [Pa m^0.5]
+    transition_resolved : bool
+        d* lies strictly inside the range of cut depths and the plateau alone is
+        rejected (`plateau_p_value` < alpha).
+    plateau_p_value : float
+        p-value of the F test of the plateau alone against the two-regime fit
+        [-]
+    n_ductile : int
+        Cuts at depths <= d* (on the plateau).
+    rms_log_residual : float
+        Root-mean-square residual of ln(Fs / (w d)) about the fit. [-]
+    depth_ci_m : tuple of float
+        Bootstrap percentile interval of d* over the resolved resamples, (NaN, NaN)
+        without a bootstrap. [m]
+    unresolved_fraction : float
+        Share of the bootstrap resamples whose d* left the cut range. [-]
+    """
+
+    intrinsic_energy_Pa: float
+    transition_depth_m: float
+    brittle_coefficient_Pa_m05: float
+    transition_resolved: bool
+    plateau_p_value: float
+    n_ductile: int
+    rms_log_residual: float
+    depth_ci_m: tuple = (float("nan"), float("nan"))
+    unresolved_fraction: float = float("nan")
+
+
+def _check(depth_m, fs_N_m):
+    d = np.asarray(depth_m, float)
+    f = np.asarray(fs_N_m, float)
+    if d.ndim != 1 or d.shape != f.shape:
+        raise DemError(f"scratch_regimes: depth and force must be 1-D of equal length, "
+                       f"got shapes {d.shape} and {f.shape}")
+    bad = ~(np.isfinite(d) & np.isfinite(f))
+    if bad.any():
+        raise DemError(f"scratch_regimes: cut {int(np.argmax(bad))} has a non-finite depth "
+                       f"or force")
+    if np.any(d <= 0):
+        raise DemError(f"scratch_regimes: cut {int(np.argmax(d <= 0))} has depth "
+                       f"{d[d <= 0][0]:g} m; depths must be > 0")
+    if np.any(f <= 0):
+        raise DemError(f"scratch_regimes: cut {int(np.argmax(f <= 0))} has force "
+                       f"{f[f <= 0][0]:g} N/m; the log-space fit needs Fs > 0 (a cut "
+                       f"that never touched the rock has no specific energy)")
+    if np.unique(d).size < 3:
+        raise DemError(f"scratch_regimes: {np.unique(d).size} distinct depths; at least 3 "
+                       f"are needed to tell a plateau from a brittle branch")
+    return d, f
+
+
+def _fit(logd, loge, lo, hi):
+    """Best (ln d*, ln eps, sse) over ln d* in [lo, hi]."""
+    def sse_at(t):
+        h = np.minimum(0.0, 0.5 * (t - logd))
+        c = float(np.mean(loge - h))
+        return float(np.sum((loge - c - h) ** 2)), c
+
+    grid = np.linspace(lo, hi, 241)
+    vals = np.array([sse_at(t)[0] for t in grid])
+    k = int(np.argmin(vals))
+    a, b = grid[max(k - 1, 0)], grid[min(k + 1, grid.size - 1)]
+    if b > a:
+        r = minimize_scalar(lambda t: sse_at(t)[0], bounds=(a, b), method="bounded",
+                            options={"xatol": 1e-9})
+        t = float(r.x) if r.fun <= vals[k] else float(grid[k])
+    else:
+        t = float(grid[k])
+    sse, c = sse_at(t)
+    return t, c, sse
+
+
+def _plateau_p(loge, sse):
+    n = loge.size
+    sse0 = float(np.sum((loge - loge.mean()) ** 2))
+    if n < 3:
+        return float("nan")
+    if sse <= 0.0:
+        return 0.0 if sse0 > 0.0 else 1.0
+    f = (sse0 - sse) / (sse / (n - 2))
+    return float(stats.f.sf(max(f, 0.0), 1, n - 2))
+
+
+def scratch_regimes(depth_m, fs_N_m, n_boot=0, seed=0, ci=0.9, alpha=0.05):
+    """Fit the ductile plateau and the brittle branch of scratch cuts; d*.
+
+    Parameters
+    ----------
+    depth_m : array_like
+        Depth of cut of each cut (repeated depths, e.g. several run seeds, are
+        fine). [m]
+    fs_N_m : array_like
+        Mean horizontal cutting force per unit width of each cut, > 0. [N/m]
+    n_boot : int
+        Pairs-bootstrap resamples of the cuts for the interval of d* (0: none).
+    seed : int
+        Seed of the bootstrap's generator.
+    ci : float
+        Coverage of the percentile interval, in (0, 1). [-]
+    alpha : float
+        Level of the F test of the plateau alone, in (0, 1). [-]
+
+    Returns
+    -------
+    ScratchRegimes
+
+    Raises
+    ------
+    DemError
+        Arrays of unequal length, non-finite values, a depth or force <= 0, or
+        fewer than 3 distinct depths.
+    """
+    d, f = _check(depth_m, fs_N_m)
+    for name, v in (("ci", ci), ("alpha", alpha)):
+        if not 0 < v < 1:
+            raise DemError(f"scratch_regimes: {name} {v:g} must lie in (0, 1)")
+    logd = np.log(d)
+    loge = np.log(f / d)
+    # d* searched from a quarter of the shallowest to four times the deepest cut:
+    # beyond either end the model is a pure plateau or a pure sqrt(d) branch and
+    # the sse no longer changes
+    lo, hi = logd.min() - np.log(4.0), logd.max() + np.log(4.0)
+    t, c, sse = _fit(logd, loge, lo, hi)
+    p = _plateau_p(loge, sse)
+    resolved = bool(logd.min() < t < logd.max() and p < alpha)
+    ci_m = (float("nan"), float("nan"))
+    unresolved = float("nan")
+    if n_boot:
+        rng = np.random.default_rng(seed)
+        ts = []
+        for _ in range(int(n_boot)):
+            idx = rng.integers(0, d.size, d.size)
+            if np.unique(d[idx]).size < 3:
+                ts.append(np.nan)
+                continue
+            tb, _, sb = _fit(logd[idx], loge[idx], lo, hi)
+            inside = logd[idx].min() < tb < logd[idx].max()
+            ts.append(tb if inside and _plateau_p(loge[idx], sb) < alpha else np.nan)
+        ts = np.array(ts)
+        ok = ts[np.isfinite(ts)]
+        unresolved = float(1 - ok.size / ts.size)
+        if ok.size:
+            q = np.exp(np.quantile(ok, [(1 - ci) / 2, (1 + ci) / 2]))
+            ci_m = (float(q[0]), float(q[1]))
+    dstar = float(np.exp(t))
+    eps = float(np.exp(c))
+    return ScratchRegimes(intrinsic_energy_Pa=eps, transition_depth_m=dstar,
+                          brittle_coefficient_Pa_m05=eps * np.sqrt(dstar),
+                          transition_resolved=resolved, plateau_p_value=p, n_ductile=int(np.sum(d <= dstar)),
+                          rms_log_residual=float(np.sqrt(sse / d.size)),
+                          depth_ci_m=ci_m, unresolved_fraction=unresolved)

@@ -1,0 +1,99 @@
+"""The two-regime scratch fit against series made from the model's own exact law
+and against hand-placed cases (pure plateau, pure brittle branch, noise)."""
+import numpy as np
+import pytest
+
+from dem.cutting.scratch import scratch_regimes
+from dem.errors import DemError
+
+
+def exact_fs(d, eps, dstar):
+    """Fs/w = eps d on the plateau, eps sqrt(d* d) beyond it [N/m]."""
+    return eps * np.minimum(d, np.sqrt(dstar * d))
+
+
+def test_exact_two_regime_series_recovers_eps_and_transition_depth():
+    d = np.array([0.1, 0.2, 0.3, 0.45, 0.6, 0.9, 1.3]) * 1e-3
+    fit = scratch_regimes(d, exact_fs(d, 80e6, 0.37e-3))
+    assert fit.transition_depth_m == pytest.approx(0.37e-3, rel=1e-4)
+    assert fit.intrinsic_energy_Pa == pytest.approx(80e6, rel=1e-6)
+    # beta = eps sqrt(d*) by hand
+    assert fit.brittle_coefficient_Pa_m05 == pytest.approx(80e6 * np.sqrt(0.37e-3), rel=1e-4)
+    assert fit.transition_resolved
+    assert fit.plateau_p_value < 1e-6
+    assert fit.n_ductile == 3                       # 0.1, 0.2, 0.3 mm
+    assert fit.rms_log_residual < 1e-6
+
+
+def test_repeated_depths_and_unsorted_input():
+    d = np.array([0.9, 0.1, 0.3, 0.1, 0.6, 0.3, 0.9, 0.6]) * 1e-3
+    fit = scratch_regimes(d, exact_fs(d, 50e6, 0.45e-3))
+    assert fit.transition_depth_m == pytest.approx(0.45e-3, rel=1e-4)
+
+
+def test_pure_plateau_is_unresolved_with_a_lower_bound():
+    d = np.array([0.1, 0.2, 0.3, 0.4]) * 1e-3
+    fit = scratch_regimes(d, 70e6 * d)
+    assert not fit.transition_resolved
+    assert fit.transition_depth_m >= 0.4e-3
+    assert fit.intrinsic_energy_Pa == pytest.approx(70e6, rel=1e-6)
+    assert fit.n_ductile == 4
+
+
+def test_pure_brittle_branch_has_no_plateau():
+    d = np.array([0.2, 0.4, 0.8, 1.6]) * 1e-3
+    fit = scratch_regimes(d, 2e6 * np.sqrt(d))      # Fs/w = beta sqrt(d)
+    assert not fit.transition_resolved
+    assert fit.transition_depth_m <= 0.2e-3
+    # the brittle coefficient is still the one put in
+    assert fit.brittle_coefficient_Pa_m05 == pytest.approx(2e6, rel=1e-4)
+
+
+def test_noisy_series_and_bootstrap_interval_cover_the_truth():
+    rng = np.random.default_rng(3)
+    d = np.repeat(np.array([0.1, 0.2, 0.3, 0.5, 0.8, 1.2, 1.8]) * 1e-3, 3)
+    f = exact_fs(d, 80e6, 0.4e-3) * np.exp(rng.normal(0, 0.08, d.size))
+    fit = scratch_regimes(d, f, n_boot=300, seed=1)
+    assert fit.transition_resolved
+    assert fit.transition_depth_m == pytest.approx(0.4e-3, rel=0.3)
+    lo, hi = fit.depth_ci_m
+    assert lo < 0.4e-3 < hi
+    assert 0.0 <= fit.unresolved_fraction < 0.2
+    # seeded: the same call gives the same interval
+    assert scratch_regimes(d, f, n_boot=300, seed=1).depth_ci_m == fit.depth_ci_m
+
+
+def test_plateau_with_scatter_is_rarely_called_a_transition():
+    # the two-regime fit always beats the plateau alone; the F test keeps scatter
+    # about a plateau from reading as a brittle branch (nominal level 5 %; the
+    # d* parameter is not regular, so the rate is checked, not assumed), while a
+    # real transition at the same scatter is found
+    rng = np.random.default_rng(0)
+    d = np.repeat(np.array([0.1, 0.2, 0.3, 0.45, 0.6]) * 1e-3, 3)
+    n = 300
+    false = sum(scratch_regimes(d, 7e7 * d * np.exp(rng.normal(0, 0.1, d.size)))
+                .transition_resolved for _ in range(n))
+    found = sum(scratch_regimes(d, exact_fs(d, 7e7, 0.25e-3) * np.exp(rng.normal(0, 0.1, d.size)))
+                .transition_resolved for _ in range(n))
+    assert false / n < 0.08
+    assert found / n > 0.9
+
+
+@pytest.mark.parametrize("d, f, match", [
+    ([1e-4, 2e-4], [1.0, 2.0, 3.0], "equal length"),
+    ([1e-4, 2e-4, np.nan], [1.0, 2.0, 3.0], "cut 2 has a non-finite"),
+    ([1e-4, 0.0, 3e-4], [1.0, 2.0, 3.0], "cut 1 has depth 0"),
+    ([1e-4, 2e-4, 3e-4], [1.0, 0.0, 3.0], "cut 1 has force 0"),
+    ([1e-4, 1e-4, 2e-4, 2e-4], [1.0, 1.0, 2.0, 2.0], "2 distinct depths"),
+])
+def test_bad_input_is_refused_with_the_place(d, f, match):
+    with pytest.raises(DemError, match=match):
+        scratch_regimes(d, f)
+
+
+def test_bad_interval_coverage_is_refused():
+    d = np.array([1e-4, 2e-4, 3e-4])
+    with pytest.raises(DemError, match="ci 1.5"):
+        scratch_regimes(d, 5e7 * d, ci=1.5)
+    with pytest.raises(DemError, match="alpha 0"):
+        scratch_regimes(d, 5e7 * d, alpha=0.0)
