@@ -11,7 +11,7 @@
                                                   [--bond-strength-factors FT FC]
     python bench/dem_cutting_study.py speed       [--specimen NAME] --depths-mm D
                                                   --speed-m-s V1 V2 ...
-    python bench/dem_cutting_study.py transition  [--fine-factors 5 7 10] [--depths-mm ...]
+    python bench/dem_cutting_study.py transition  --fine-factors K ... [--depths-mm ...] [--seeds ...]
                                                   [--specimen-size-mm W H F] [--run-seeds ...]
     python bench/dem_cutting_study.py regimes     --csv-in A.csv [B.csv ...] [--ucs-mpa U]
     python bench/dem_cutting_study.py convergence [--depths-mm D] [--fine-factors K KF]
@@ -495,6 +495,9 @@ def study_scratch(a):
                                 speed=v, safety=sf, seed=seed, **_kw(a))
                     for seed in a.run_seeds]
             every += [dict(r, safety=sf) for rr in runs for r in rr]
+            print_regimes(f"[{a.specimen} V={v:g} sf={sf:g}]",
+                          [r["depth_mm"] * 1e-3 for rr in runs for r in rr],
+                          [r["fs_mean_N"] for rr in runs for r in rr])
             if len(runs) > 1:
                 for k, d in enumerate(a.depths_mm):
                     e = np.array([r[k]["eps_over_ucs"] for r in runs])
@@ -502,8 +505,6 @@ def study_scratch(a):
                     print(f"[{a.specimen} V={v:g} sf={sf:g}] d={d:g} mm over seeds "
                           f"{a.run_seeds}: eps/UCS {e.mean():.2f} +- {e.std(ddof=1):.2f}, "
                           f"Fs {f.mean():.2f} +- {f.std(ddof=1):.2f} kN/m", flush=True)
-    print_regimes(f"[{a.specimen}]", [r["depth_mm"] * 1e-3 for r in every],
-                  [r["fs_mean_N"] for r in every])
     if a.csv:
         # one row per cut (summary columns, unit-suffixed), for
         # reports.validation.axial.fit_from_dem_cuts
@@ -524,22 +525,27 @@ def print_regimes(tag, depth_m, fs_N_m, n_boot=1000):
     except DemError as e:
         print(f"{tag} regimes: no fit ({e})", flush=True)
         return None
-    lo, hi = g.depth_ci_m
     d = np.asarray(depth_m, float)
     if g.transition_resolved:
         state = "resolved"
     elif g.transition_depth_m >= d.max():
-        state = "NOT resolved: beyond the deepest cut (a lower bound)"
+        state = "NOT resolved: all cuts on the plateau (d* a lower bound)"
     elif g.transition_depth_m <= d.min():
-        state = "NOT resolved: at or shallower than the shallowest cut (no plateau)"
+        state = ("NOT resolved: no plateau (d* an upper bound, eps only a lower bound "
+                 "beta/sqrt(d_min))")
     else:
-        state = "NOT resolved: the plateau alone is not rejected"
-    print(f"{tag} regimes over {len(depth_m)} cuts: plateau eps {g.intrinsic_energy_Pa / 1e6:.1f}"
+        state = "NOT resolved: one branch alone is not rejected"
+    n_ok = round(n_boot * (1 - g.unresolved_fraction))
+    if g.transition_resolved:
+        lo, hi = g.depth_ci_m
+        boot = (f"90 % bootstrap interval {lo * 1e3:.3f}-{hi * 1e3:.3f} mm, conditional on "
+                f"resolving (as {n_ok} of {n_boot} resamples do)")
+    else:
+        boot = f"{n_ok} of {n_boot} bootstrap resamples resolve one"
+    print(f"{tag} regimes over {len(depth_m)} cuts: eps {g.intrinsic_energy_Pa / 1e6:.1f}"
           f" MPa ({g.intrinsic_energy_Pa / 1e6 / UCS_MPA:.2f} UCS), transition depth d* "
-          f"{g.transition_depth_m * 1e3:.3f} mm {state}, 90 % bootstrap interval "
-          f"{lo * 1e3:.3f}-{hi * 1e3:.3f} mm (over the "
-          f"{round(n_boot * (1 - g.unresolved_fraction))} of {n_boot} resamples that resolve "
-          f"one), plateau-only p {g.plateau_p_value:.3f}, {g.n_ductile} cuts on the plateau, rms log "
+          f"{g.transition_depth_m * 1e3:.3f} mm {state}; {boot}; one-branch p "
+          f"{g.one_branch_p_value:.3f}, {g.n_ductile} cuts on the plateau, rms log "
           f"residual {g.rms_log_residual:.3f}", flush=True)
     return g
 
@@ -560,6 +566,10 @@ def study_regimes(a):
         tables.append(t)
     if len(tables) > 1:
         t = pd.concat(tables)
+        mats = sorted(set(t["material"].astype(str))) if "material" in t else []
+        if len(mats) > 1:
+            raise SystemExit(f"regimes: the files hold different materials {mats}; fit "
+                             "them one by one")
         print_regimes("[all files]", t["depth_m"].to_numpy(), t["fs_mean_N"].to_numpy())
 
 
@@ -577,14 +587,14 @@ def study_speed(a):
 
 
 def study_transition(a):
-    """Per fine factor: the UCS of an all-fine specimen (genesis seed 0), a graded
+    """Per fine factor: the UCS of all-fine specimens (genesis seeds --seeds), a graded
     specimen re-made at that fine factor (``--specimen-size-mm``, ``--specimen-seed``),
     the depth series over the run seeds, and the two-regime fit
     (`dem.cutting.scratch_regimes`); then d* against the mean fine diameter."""
     out = []
     for k in a.fine_factors:
         if a.ucs_mpa is None:
-            measure_fine_ucs(k, [0])
+            measure_fine_ucs(k, a.seeds)
         sp = get_specimen(a.specimen, fine_factor=k, size_mm=a.specimen_size_mm,
                           genesis_seed=a.specimen_seed)
         rmean = 0.5 * (1 + 1.8) * 0.35 / k      # Ledgerwood's R_min 0.35 mm, R_max/R_min 1.8
@@ -595,15 +605,20 @@ def study_transition(a):
         g = print_regimes(tag, [r["depth_mm"] * 1e-3 for r in rows],
                           [r["fs_mean_N"] for r in rows])
         out.append((k, 2 * rmean, UCS_MPA, g))
-    print("[transition] fine factor, mean fine diameter [mm], UCS [MPa], d* [mm] (90 % "
-          "interval), resolved:")
+    print("[transition] fine factor, mean fine diameter [mm], UCS [MPa], plateau eps/UCS, "
+          "d* [mm] (90 % interval when resolved):")
     for k, dm, ucs, g in out:
         if g is None:
             print(f"  {k:g}, {dm:.3f}, {ucs:.1f}: no fit")
-        else:
+            continue
+        e = g.intrinsic_energy_Pa / 1e6 / ucs
+        if g.transition_resolved:
             lo, hi = g.depth_ci_m
-            print(f"  {k:g}, {dm:.3f}, {ucs:.1f}, {g.transition_depth_m * 1e3:.3f} "
-                  f"({lo * 1e3:.3f}-{hi * 1e3:.3f}), {g.transition_resolved}")
+            print(f"  {k:g}, {dm:.3f}, {ucs:.1f}, {e:.2f}, {g.transition_depth_m * 1e3:.3f} "
+                  f"({lo * 1e3:.3f}-{hi * 1e3:.3f})")
+        else:
+            print(f"  {k:g}, {dm:.3f}, {ucs:.1f}, {e:.2f}, not resolved (fit at "
+                  f"{g.transition_depth_m * 1e3:.3f})")
 
 
 def study_convergence(a):
@@ -770,8 +785,8 @@ def main():
     ap.add_argument("--fine-factor", type=float, default=3.0)
     ap.add_argument("--full", action="store_true")
     ap.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2],
-                    help="finesize, --ucs-fine, brittleness --ucs-fine: genesis seeds of "
-                         "the fine specimens")
+                    help="finesize, --ucs-fine, brittleness --ucs-fine, transition: genesis "
+                         "seeds of the all-fine specimens")
     ap.add_argument("--csv", default=None, help="scratch: write one row per cut here")
     ap.add_argument("--run-seeds", type=int, nargs="+", default=[0],
                     help="scratch: seeds of the initial velocity jitter")
@@ -791,8 +806,9 @@ def main():
                     help="scratch, transition: genesis seed of a re-made specimen (genesis refuses a "
                          "packing whose porosity misses its band: try another seed)")
     ap.add_argument("--porosity-tolerance", type=float, default=None,
-                    help="scratch, transition: accept a re-made specimen whose 2D porosity misses "
-                         "genesis's target by up to this (default GenesisSettings' 0.02; "
+                    help="scratch, transition: accept a re-made graded specimen (not the "
+                         "all-fine UCS specimens) whose 2D porosity misses genesis's target "
+                         "by up to this (default GenesisSettings' 0.02; "
                          "graded packings 12 mm wide pack to 0.13-0.14)")
     ap.add_argument("--specimen-size-mm", type=float, nargs=3, default=None,
                     metavar=("WIDTH", "HEIGHT", "FINE_LAYER"),
@@ -843,6 +859,15 @@ def main():
         raise SystemExit(f"--profile-mm {a.profile_mm:g}: the bin must be > 0 mm")
     modified = (a.rolling_friction is not None or a.fracture_energy_factor is not None
                 or a.bond_strength_factors is not None)
+    if a.study == "regimes":
+        # a refit of written cuts: no DEM run, the UCS is given or the calibration's
+        if a.ucs_fine or modified:
+            raise SystemExit("regimes refits --csv-in files: give the UCS with --ucs-mpa "
+                             "(--ucs-fine and material modifiers run no DEM here)")
+        if a.ucs_mpa is not None:
+            UCS_MPA = float(a.ucs_mpa)
+        print(f"regimes: eps compared with UCS {UCS_MPA:.1f} MPa", flush=True)
+        return study_regimes(a)
     if a.study == "brittleness":
         if modified and not a.ucs_fine:
             # the calibration's UCS belongs to the unmodified material
@@ -862,9 +887,10 @@ def main():
     elif a.ucs_fine or modified:
         # a modified material is compared with its own UCS, never the calibration's
         measure_fine_ucs(a.fine_factor, a.seeds)
-    if a.study == "regimes":
-        print(f"regimes: eps compared with UCS {UCS_MPA:.1f} MPa", flush=True)
-        return study_regimes(a)
+    if a.study == "transition" and a.ucs_mpa is None:
+        print(f"material {MAT.name} (UCS measured per fine factor, fracture energy "
+              f"{MAT.bond.fracture_energy_J_m2} J/m^2)", flush=True)
+        return study_transition(a)
     print(f"material {MAT.name} (UCS {UCS_MPA:.1f} MPa, fracture energy "
           f"{MAT.bond.fracture_energy_J_m2} J/m^2)", flush=True)
     {"scratch": study_scratch, "speed": study_speed, "transition": study_transition,

@@ -19,18 +19,31 @@ best d* lies beyond the deepest cut the data show no brittle branch
 (``transition_resolved`` False, d* only a lower bound); when it lies at or
 below the shallowest cut they show no ductile plateau.
 
-The two-regime model always fits at least as well as a plateau alone, so a d*
-inside the range is not yet evidence of a brittle branch: scatter about a
-plateau puts one there too. The fit is therefore tested against the plateau
-(one parameter fewer) by an F test on the log residuals,
-``F = (SSE_plateau - SSE) / (SSE / (n - 2))`` on (1, n - 2) degrees of freedom,
-and the transition counts as resolved only when d* lies inside the cut range
-and the plateau is rejected at `alpha`.
+The two-regime model always fits at least as well as either branch alone, so a
+d* inside the range is not yet evidence of a transition: scatter about a
+plateau, or about a pure sqrt(d) branch, puts one there too. The fit is
+therefore tested against each one-parameter model (the plateau, ``ln eps``
+constant; the brittle branch, ``ln eps + ln(d)/2`` constant) by an F test on
+the log residuals, ``F = (SSE_1 - SSE) / (SSE / (n - 2))`` on (1, n - 2)
+degrees of freedom; the larger p-value is reported. The transition counts as
+resolved when d* lies inside the cut range with at least two distinct depths on
+each side and both one-branch models are rejected at `alpha`. The p-value is
+nominal: d* is not identified under either null, so the test's real level is
+checked in the tests (about 2 % of pure plateaus at the nominal 5 %), not
+assumed.
+
+Where the data show one branch only, the least-squares d* is not identified
+(moving it beyond the cuts changes nothing); it is then put at the end of the
+cut range, which keeps the fitted curve: beyond the deepest cut (all on the
+plateau) d* is a lower bound, and at the shallowest cut (all brittle) it is an
+upper bound and eps only the lower bound ``beta / sqrt(d_min)``.
 
 A pairs bootstrap over the cuts (``n_boot``, seeded) gives a percentile
-interval of d*; resamples whose transition is not resolved (by the same two
-conditions) count as unresolved and are reported as a fraction, not dropped
-silently.
+interval of d* over the resamples that resolve a transition by the same
+conditions; the others (including those with fewer than 3 distinct depths)
+are counted as unresolved and reported as a fraction, not dropped silently.
+The interval is conditional on resolving and means little when that fraction
+is large.
 """
 from __future__ import annotations
 
@@ -52,34 +65,36 @@ class ScratchRegimes:
     Attributes
     ----------
     intrinsic_energy_Pa : float
-        eps, the specific energy of the ductile plateau. [Pa]
+        eps, the specific energy of the ductile plateau; with no plateau in the
+        data only a lower bound (see the module notes). [Pa]
     transition_depth_m : float
-        d*, where the ductile and brittle asymptotes cross; a lower bound when
-        `transition_resolved` is False and the fit put it beyond the deepest cut. [m]
+        d*, where the ductile and brittle asymptotes cross; with one branch only,
+        the end of the cut range (a bound; see the module notes). [m]
     brittle_coefficient_Pa_m05 : float
         beta = eps sqrt(d*), the brittle branch ``Fs / w = beta sqrt(d)``. [Pa m^0.5]
     transition_resolved : bool
-        d* lies strictly inside the range of cut depths and the plateau alone is
-        rejected (`plateau_p_value` < alpha).
-    plateau_p_value : float
-        p-value of the F test of the plateau alone against the two-regime fit
-        [-]
+        d* lies inside the cut range with at least two distinct depths on each
+        side, and both one-branch models are rejected (`one_branch_p_value` < alpha).
+    one_branch_p_value : float
+        The larger of the F-test p-values of the plateau alone and of the brittle
+        branch alone against the two-regime fit (nominal). [-]
     n_ductile : int
-        Cuts at depths <= d* (on the plateau).
+        Cuts at depths <= d* (on the plateau). [-]
     rms_log_residual : float
         Root-mean-square residual of ln(Fs / (w d)) about the fit. [-]
     depth_ci_m : tuple of float
-        Bootstrap percentile interval of d* over the resolved resamples, (NaN, NaN)
-        without a bootstrap. [m]
+        Bootstrap percentile interval of d* over the resamples that resolve a
+        transition; (NaN, NaN) without a bootstrap or when none does. [m]
     unresolved_fraction : float
-        Share of the bootstrap resamples whose d* left the cut range. [-]
+        Share of the bootstrap resamples that do not resolve a transition; NaN
+        without a bootstrap. [-]
     """
 
     intrinsic_energy_Pa: float
     transition_depth_m: float
     brittle_coefficient_Pa_m05: float
     transition_resolved: bool
-    plateau_p_value: float
+    one_branch_p_value: float
     n_ductile: int
     rms_log_residual: float
     depth_ci_m: tuple = (float("nan"), float("nan"))
@@ -130,15 +145,32 @@ def _fit(logd, loge, lo, hi):
     return t, c, sse
 
 
-def _plateau_p(loge, sse):
-    n = loge.size
-    sse0 = float(np.sum((loge - loge.mean()) ** 2))
-    if n < 3:
-        return float("nan")
+def _f_p(sse1, sse, n):
+    """p-value of a one-parameter model (sse1) against the two-regime fit (sse)."""
     if sse <= 0.0:
-        return 0.0 if sse0 > 0.0 else 1.0
-    f = (sse0 - sse) / (sse / (n - 2))
-    return float(stats.f.sf(max(f, 0.0), 1, n - 2))
+        return 0.0 if sse1 > 0.0 else 1.0
+    return float(stats.f.sf(max((sse1 - sse) / (sse / (n - 2)), 0.0), 1, n - 2))
+
+
+def _assess(logd, loge, t, sse, alpha):
+    """(resolved, larger one-branch p) of a fit with ln d* = t."""
+    n = loge.size
+    plateau = loge
+    brittle = loge + 0.5 * logd
+    p = max(_f_p(float(np.sum((m - m.mean()) ** 2)), sse, n) for m in (plateau, brittle))
+    below = np.unique(logd[logd <= t]).size
+    above = np.unique(logd[logd > t]).size
+    return bool(below >= 2 and above >= 2 and p < alpha), p
+
+
+def _clamp(logd, t, c):
+    """Put an unidentified d* at the end of the cut range, keeping the curve."""
+    if t > logd.max():
+        return float(logd.max()), c                 # all on the plateau: eps unchanged
+    if t < logd.min():
+        # all brittle: beta = eps sqrt(d*) unchanged
+        return float(logd.min()), c + 0.5 * (t - logd.min())
+    return t, c
 
 
 def scratch_regimes(depth_m, fs_N_m, n_boot=0, seed=0, ci=0.9, alpha=0.05):
@@ -152,13 +184,13 @@ def scratch_regimes(depth_m, fs_N_m, n_boot=0, seed=0, ci=0.9, alpha=0.05):
     fs_N_m : array_like
         Mean horizontal cutting force per unit width of each cut, > 0. [N/m]
     n_boot : int
-        Pairs-bootstrap resamples of the cuts for the interval of d* (0: none).
+        Pairs-bootstrap resamples of the cuts for the interval of d* (0: none). [-]
     seed : int
-        Seed of the bootstrap's generator.
+        Seed of the bootstrap's generator. [-]
     ci : float
         Coverage of the percentile interval, in (0, 1). [-]
     alpha : float
-        Level of the F test of the plateau alone, in (0, 1). [-]
+        Level of the F tests of each branch alone, in (0, 1). [-]
 
     Returns
     -------
@@ -167,13 +199,16 @@ def scratch_regimes(depth_m, fs_N_m, n_boot=0, seed=0, ci=0.9, alpha=0.05):
     Raises
     ------
     DemError
-        Arrays of unequal length, non-finite values, a depth or force <= 0, or
-        fewer than 3 distinct depths.
+        Arrays of unequal length, non-finite values, a depth or force <= 0,
+        fewer than 3 distinct depths, `ci` or `alpha` outside (0, 1), or `n_boot`
+        not an integer >= 0.
     """
     d, f = _check(depth_m, fs_N_m)
     for name, v in (("ci", ci), ("alpha", alpha)):
         if not 0 < v < 1:
             raise DemError(f"scratch_regimes: {name} {v:g} must lie in (0, 1)")
+    if isinstance(n_boot, bool) or not isinstance(n_boot, (int, np.integer)) or n_boot < 0:
+        raise DemError(f"scratch_regimes: n_boot {n_boot!r} must be an integer >= 0")
     logd = np.log(d)
     loge = np.log(f / d)
     # d* searched from a quarter of the shallowest to four times the deepest cut:
@@ -181,8 +216,8 @@ def scratch_regimes(depth_m, fs_N_m, n_boot=0, seed=0, ci=0.9, alpha=0.05):
     # the sse no longer changes
     lo, hi = logd.min() - np.log(4.0), logd.max() + np.log(4.0)
     t, c, sse = _fit(logd, loge, lo, hi)
-    p = _plateau_p(loge, sse)
-    resolved = bool(logd.min() < t < logd.max() and p < alpha)
+    t, c = _clamp(logd, t, c)
+    resolved, p = _assess(logd, loge, t, sse, alpha)
     ci_m = (float("nan"), float("nan"))
     unresolved = float("nan")
     if n_boot:
@@ -193,9 +228,9 @@ def scratch_regimes(depth_m, fs_N_m, n_boot=0, seed=0, ci=0.9, alpha=0.05):
             if np.unique(d[idx]).size < 3:
                 ts.append(np.nan)
                 continue
-            tb, _, sb = _fit(logd[idx], loge[idx], lo, hi)
-            inside = logd[idx].min() < tb < logd[idx].max()
-            ts.append(tb if inside and _plateau_p(loge[idx], sb) < alpha else np.nan)
+            tb, cb, sb = _fit(logd[idx], loge[idx], lo, hi)
+            tb, _ = _clamp(logd[idx], tb, cb)
+            ts.append(tb if _assess(logd[idx], loge[idx], tb, sb, alpha)[0] else np.nan)
         ts = np.array(ts)
         ok = ts[np.isfinite(ts)]
         unresolved = float(1 - ok.size / ts.size)
@@ -206,6 +241,7 @@ def scratch_regimes(depth_m, fs_N_m, n_boot=0, seed=0, ci=0.9, alpha=0.05):
     eps = float(np.exp(c))
     return ScratchRegimes(intrinsic_energy_Pa=eps, transition_depth_m=dstar,
                           brittle_coefficient_Pa_m05=eps * np.sqrt(dstar),
-                          transition_resolved=resolved, plateau_p_value=p, n_ductile=int(np.sum(d <= dstar)),
+                          transition_resolved=resolved, one_branch_p_value=p,
+                          n_ductile=int(np.sum(d <= dstar * (1 + 1e-12))),
                           rms_log_residual=float(np.sqrt(sse / d.size)),
                           depth_ci_m=ci_m, unresolved_fraction=unresolved)

@@ -20,7 +20,7 @@ def test_exact_two_regime_series_recovers_eps_and_transition_depth():
     # beta = eps sqrt(d*) by hand
     assert fit.brittle_coefficient_Pa_m05 == pytest.approx(80e6 * np.sqrt(0.37e-3), rel=1e-4)
     assert fit.transition_resolved
-    assert fit.plateau_p_value < 1e-6
+    assert fit.one_branch_p_value < 1e-6
     assert fit.n_ductile == 3                       # 0.1, 0.2, 0.3 mm
     assert fit.rms_log_residual < 1e-6
 
@@ -33,20 +33,27 @@ def test_repeated_depths_and_unsorted_input():
 
 def test_pure_plateau_is_unresolved_with_a_lower_bound():
     d = np.array([0.1, 0.2, 0.3, 0.4]) * 1e-3
-    fit = scratch_regimes(d, 70e6 * d)
+    fit = scratch_regimes(d, 70e6 * d, n_boot=200)
     assert not fit.transition_resolved
-    assert fit.transition_depth_m >= 0.4e-3
+    # unidentified beyond the cuts: put at the deepest, a lower bound
+    assert fit.transition_depth_m == pytest.approx(0.4e-3, rel=1e-9)
     assert fit.intrinsic_energy_Pa == pytest.approx(70e6, rel=1e-6)
     assert fit.n_ductile == 4
+    # no resample resolves a transition either
+    assert fit.unresolved_fraction == 1.0
+    assert np.isnan(fit.depth_ci_m).all()
 
 
 def test_pure_brittle_branch_has_no_plateau():
     d = np.array([0.2, 0.4, 0.8, 1.6]) * 1e-3
-    fit = scratch_regimes(d, 2e6 * np.sqrt(d))      # Fs/w = beta sqrt(d)
-    assert not fit.transition_resolved
-    assert fit.transition_depth_m <= 0.2e-3
-    # the brittle coefficient is still the one put in
-    assert fit.brittle_coefficient_Pa_m05 == pytest.approx(2e6, rel=1e-4)
+    for scale in (1.0, 1 - 1e-7):                  # not decided by rounding
+        fit = scratch_regimes(d, scale * 2e6 * np.sqrt(d))      # Fs/w = beta sqrt(d)
+        assert not fit.transition_resolved
+        # unidentified below the cuts: put at the shallowest, eps = beta/sqrt(d_min)
+        assert fit.transition_depth_m == pytest.approx(0.2e-3, rel=1e-9)
+        assert fit.intrinsic_energy_Pa == pytest.approx(2e6 / np.sqrt(0.2e-3), rel=1e-6)
+        assert fit.brittle_coefficient_Pa_m05 == pytest.approx(2e6, rel=1e-6)
+        assert fit.n_ductile == 1
 
 
 def test_noisy_series_and_bootstrap_interval_cover_the_truth():
@@ -79,6 +86,17 @@ def test_plateau_with_scatter_is_rarely_called_a_transition():
     assert found / n > 0.9
 
 
+def test_brittle_branch_with_scatter_is_rarely_called_a_transition():
+    # noise on the shallowest group alone can look like a plateau; the F test
+    # against the sqrt(d) branch and two depths a side keep that out
+    rng = np.random.default_rng(1)
+    d = np.repeat(np.array([0.1, 0.2, 0.3, 0.45, 0.6]) * 1e-3, 3)
+    n = 300
+    false = sum(scratch_regimes(d, 2e6 * np.sqrt(d) * np.exp(rng.normal(0, 0.1, d.size)))
+                .transition_resolved for _ in range(n))
+    assert false / n < 0.08
+
+
 @pytest.mark.parametrize("d, f, match", [
     ([1e-4, 2e-4], [1.0, 2.0, 3.0], "equal length"),
     ([1e-4, 2e-4, np.nan], [1.0, 2.0, 3.0], "cut 2 has a non-finite"),
@@ -91,9 +109,12 @@ def test_bad_input_is_refused_with_the_place(d, f, match):
         scratch_regimes(d, f)
 
 
-def test_bad_interval_coverage_is_refused():
+def test_bad_options_are_refused():
     d = np.array([1e-4, 2e-4, 3e-4])
     with pytest.raises(DemError, match="ci 1.5"):
         scratch_regimes(d, 5e7 * d, ci=1.5)
     with pytest.raises(DemError, match="alpha 0"):
         scratch_regimes(d, 5e7 * d, alpha=0.0)
+    for bad in (-1, 2.5, True):
+        with pytest.raises(DemError, match="n_boot"):
+            scratch_regimes(d, 5e7 * d, n_boot=bad)
