@@ -253,29 +253,31 @@ layer (``--specimen-size-mm 12 8 5 --layer-mm 8``, 1651 disks). eps/UCS by depth
 - fine factor 5 (mean fine diameter 0.20 mm), run seeds 0, 1, 2: 0.55/0.78/0.55
   (0.1 mm), 0.55/0.43/0.43 (0.2), 0.48/0.45/0.56 (0.3), 0.69/0.54/0.54 (0.45),
   0.70/0.66/0.44 (0.6), 0.61/0.63/0.58 (0.9), 0.47/0.53/0.51 (1.3); the 8 mm
-  specimen, seed 0: 0.77 (0.9), 0.35 (1.8), 0.11 (2.6); Fs 55.0, 50.9, 23.8 kN/m.
+  specimen: 0.77 (0.9 mm, seed 0), 0.47/0.10 (1.3, seeds 1/2), 0.35/0.56/0.58
+  (1.8, seeds 0/1/2), 0.11 (2.6, seed 0).
 - fine factor 7 (0.14 mm), run seeds 0, 1: 0.56/0.63 (0.1), 0.72/0.56 (0.2),
   0.76/0.54 (0.3), 0.53/0.62 (0.45), 0.64/0.71 (0.6), 0.89/0.90 (0.9), 0.78/0.68
   (1.3), 0.20/0.26 (1.8).
 - fine factor 10 (0.10 mm), run seed 0: 0.88 (0.2), 0.98 (0.6), 1.05 (0.9), 0.61
-  (1.3), 0.57 (1.8); Fs 15.0, 50.2, 80.9, 68.0, 87.7 kN/m.
+  (1.3), 0.57 (1.8); Fs 15.0, 50.2, 80.9, 68.0, 87.7 kN/m; run seed 1 at 1.3 mm:
+  0.82.
 
-The cutter is in contact for 0.90-1.00 of the travel in every cut. Beyond the
-ductile range the force profile shows one chip: Fs ~ UCS x d for 2-4 mm of travel,
-then a crack frees the rock ahead and Fs falls to 0.01-0.4 UCS x d while the cutter
-pushes the loose chip (without cleaning it stays in front of the face). So the
-brittle regime shows (Fs grows more slowly than d; over a 6 mm cut it even falls),
-and the longer specimen removes the far-wall losses of the 8 mm one at 0.4-0.5 mm.
-The transition, bracketed by the depths cut: 0.9-1.8 mm (fine factor 5),
-1.3-1.8 mm (7), 0.9-1.3 mm (10). ``regimes --csv-in`` on each fine factor's files:
-d* 0.86 mm [0.55, 0.95] resolved (5; 24 cuts, plateau eps 0.55 UCS), 0.90 mm
-[0.49, 0.94] resolved (7; 16 cuts, 0.63 UCS), 0.77 mm not resolved (10; 5 cuts,
-one-branch p 0.055, 0.93 UCS). The deep branch falls much faster than sqrt(d) (one
-chip per cut), so the fit is poor there (rms log residual 0.12-0.31) and puts d*
-below the last ductile depth. The transition lies near 1 mm at all three particle
-sizes: not shown to grow with particle size, as a fixed fracture energy predicts
-(K ~ sqrt(E G) ~ 2.2 MPa m^0.5 whatever the particle size; the ductile length
-(K/eps)^2 moves only through eps, which is not converged at fine factors 5 and 7).
+The cutter is in contact for 0.90-1.00 of the travel in every cut. A cut that chips
+shows one chip in its force profile: Fs ~ UCS x d for 1-4 mm of travel, then a crack
+frees the rock ahead and Fs falls to 0.01-0.4 UCS x d while the cutter pushes the
+loose chip (without cleaning it stays in front of the face). So the brittle regime
+shows (Fs grows more slowly than d), and the longer specimen removes the far-wall
+losses of the 8 mm one at 0.4-0.5 mm. Every cut is ductile to 0.9 mm; chips appear
+from 1.3 mm (fine factors 5 and 10, not in every seed) or 1.8 mm (7).
+``regimes --csv-in`` on each fine factor's files: d* 0.79 mm [0.50, 0.98] (5; 28
+cuts, plateau eps 0.55 UCS, rms log residual 0.39), 0.90 mm [0.49, 0.94] (7; 16
+cuts, 0.63 UCS, 0.31), 0.82 mm [0.62, 0.90] (10; 6 cuts, 0.93 UCS, 0.12), all
+resolved. The deep branch is one chip per cut, seed-dependent, and falls faster
+than sqrt(d), so the fit puts d* just below the deepest all-ductile depth. The
+transition lies at about 1-2 mm at all three particle sizes: not shown to grow with
+particle size, as a fixed fracture energy predicts (K ~ sqrt(E G) ~ 2.2 MPa m^0.5
+whatever the particle size; the ductile length (K/eps)^2 moves only through eps,
+which is not converged at fine factors 5 and 7).
 
 ``brittleness --ucs-fine --fine-factor 3 --seeds 0 1 --bond-strength-factors FT
 FC`` (brittle calibrated material): UCS / Brazilian sigma_t [MPa] per seed, (FT,
