@@ -936,11 +936,9 @@ def main():
     elif a.ucs_fine or modified:
         # a modified material is compared with its own UCS, never the calibration's
         measure_fine_ucs(a.fine_factor, a.seeds)
-    if a.study == "transition" and a.ucs_mpa is None:
-        print(f"material {MAT.name} (UCS measured per fine factor, fracture energy "
-              f"{MAT.bond.fracture_energy_J_m2} J/m^2)", flush=True)
-        return study_transition(a)
-    print(f"material {MAT.name} (UCS {UCS_MPA:.1f} MPa, fracture energy "
+    ucs = ("measured per fine factor" if a.study == "transition" and a.ucs_mpa is None
+           else f"{UCS_MPA:.1f} MPa")
+    print(f"material {MAT.name} (UCS {ucs}, fracture energy "
           f"{MAT.bond.fracture_energy_J_m2} J/m^2)", flush=True)
     {"scratch": study_scratch, "speed": study_speed, "transition": study_transition,
      "convergence": study_convergence, "finesize": study_finesize,

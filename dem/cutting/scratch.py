@@ -134,13 +134,11 @@ def _fit(logd, loge, lo, hi):
     grid = np.linspace(lo, hi, 241)
     vals = np.array([sse_at(t)[0] for t in grid])
     k = int(np.argmin(vals))
+    # refine between the grid neighbours of the best node (always two distinct nodes)
     a, b = grid[max(k - 1, 0)], grid[min(k + 1, grid.size - 1)]
-    if b > a:
-        r = minimize_scalar(lambda t: sse_at(t)[0], bounds=(a, b), method="bounded",
-                            options={"xatol": 1e-9})
-        t = float(r.x) if r.fun <= vals[k] else float(grid[k])
-    else:
-        t = float(grid[k])
+    r = minimize_scalar(lambda t: sse_at(t)[0], bounds=(a, b), method="bounded",
+                        options={"xatol": 1e-9})
+    t = float(r.x) if r.fun <= vals[k] else float(grid[k])
     sse, c = sse_at(t)
     return t, c, sse
 
