@@ -235,7 +235,14 @@ def scratch_regimes(depth_m, fs_N_m, n_boot=0, seed=0, ci=0.9, alpha=0.05):
         if ok.size:
             q = np.exp(np.quantile(ok, [(1 - ci) / 2, (1 + ci) / 2]))
             ci_m = (float(q[0]), float(q[1]))
-    dstar = float(np.exp(t))
+    # a d* put at an end of the range is that cut's depth exactly (exp(log(d)) is not
+    # always d), so "d* <= the shallowest cut" holds for the caller's own depths
+    if t == logd.min():
+        dstar = float(d.min())
+    elif t == logd.max():
+        dstar = float(d.max())
+    else:
+        dstar = float(np.exp(t))
     eps = float(np.exp(c))
     return ScratchRegimes(intrinsic_energy_Pa=eps, transition_depth_m=dstar,
                           brittle_coefficient_Pa_m05=eps * np.sqrt(dstar),

@@ -37,6 +37,7 @@ def test_pure_plateau_is_unresolved_with_a_lower_bound():
     assert not fit.transition_resolved
     # unidentified beyond the cuts: put at the deepest, a lower bound
     assert fit.transition_depth_m == pytest.approx(0.4e-3, rel=1e-9)
+    assert fit.transition_depth_m >= d.max()
     assert fit.intrinsic_energy_Pa == pytest.approx(70e6, rel=1e-6)
     assert fit.n_ductile == 4
     # no resample resolves a transition either
@@ -49,11 +50,15 @@ def test_pure_brittle_branch_has_no_plateau():
     for scale in (1.0, 1 - 1e-7):                  # not decided by rounding
         fit = scratch_regimes(d, scale * 2e6 * np.sqrt(d))      # Fs/w = beta sqrt(d)
         assert not fit.transition_resolved
+        assert fit.transition_depth_m <= d.min()    # exactly at the cut, not a bit above
         # unidentified below the cuts: put at the shallowest, eps = beta/sqrt(d_min)
         assert fit.transition_depth_m == pytest.approx(0.2e-3, rel=1e-9)
         assert fit.intrinsic_energy_Pa == pytest.approx(2e6 / np.sqrt(0.2e-3), rel=1e-6)
         assert fit.brittle_coefficient_Pa_m05 == pytest.approx(2e6, rel=1e-6)
         assert fit.n_ductile == 1
+    # on these depths exp(log(d_min)) lands a bit above d_min: d* must still be d_min
+    d3 = np.array([0.1, 0.2, 0.3]) * 1e-3
+    assert scratch_regimes(d3, 2e6 * np.sqrt(d3)).transition_depth_m == d3.min()
 
 
 def test_noisy_series_and_bootstrap_interval_cover_the_truth():
