@@ -34,12 +34,15 @@ Int. J. Rock Mech. Min. Sci. 41, 1329-1364. https://doi.org/10.1016/j.ijrmms.200
 """
 from __future__ import annotations
 
+import dataclasses
+import math
 from importlib import resources
 
 from ..errors import DemError
 from ..genesis import GenesisSettings, Specimen, make_specimen
 
-__all__ = ["SPECIMENS", "load_specimen", "regenerate_specimen", "specimen_settings"]
+__all__ = ["SPECIMENS", "load_specimen", "regenerate_specimen", "scaled_specimen",
+           "specimen_settings"]
 
 #: name -> shipped file (under ``dem/data``), genesis overrides and seed
 SPECIMENS = {
@@ -81,3 +84,59 @@ def load_specimen(name="ledgerwood_seed0") -> Specimen:
         raise DemError(f"{ref}: specimen {name!r} is not shipped; run bench/make_specimens.py")
     with ref.open("rb") as f:
         return Specimen.from_npz(f)
+
+
+#: the `GenesisSettings` fields that are lengths (scaled by `scaled_specimen`)
+_LENGTH_SETTINGS = ("width_m", "height_m", "r_min_m", "fine_layer_m")
+
+
+def scaled_specimen(specimen: Specimen, factor) -> Specimen:
+    """A geometrically similar specimen: every position, radius and vessel size
+    multiplied by `factor` (the same packing and bonds, `factor` times coarser).
+
+    With the out-of-plane thickness kept, the contact stiffness ``k = t E_c`` is
+    unchanged, masses scale as factor^2, forces as factor and the critical time step
+    as factor; with size-scaled bonds (`dem.BondParams.softening_ratio`, or the
+    brittle bond) every bond law is a stress law, so a cut of depth ``factor x d``
+    with a cutter, cleaning zone and travel all scaled by `factor` at the same speed
+    and pressure is the same run in scaled units: every force ``factor`` times as
+    large, the specific energy the same (bit for bit when `factor` is a power of 2:
+    ``tests/dem/test_cutting_similarity.py``). So any length the cuts show, such as
+    the depth where a scratch leaves its ductile plateau, is proportional to the
+    particle size. A bond with a fixed fracture energy G
+    (`dem.BondParams.fracture_energy_J_m2`) breaks the similarity: G carries a
+    length of its own.
+
+    Parameters
+    ----------
+    specimen : dem.genesis.Specimen
+        The specimen to scale.
+    factor : float
+        Length scale factor, > 0 and finite. [-]
+
+    Returns
+    -------
+    dem.genesis.Specimen
+        The scaled copy (thickness, density, bonds and seed unchanged; the lengths
+        among the settings and the ``info`` entries ending in ``_m`` scaled, and
+        ``info["scaled_by"]`` set).
+    """
+    if not isinstance(specimen, Specimen):
+        raise DemError(f"scaled_specimen: specimen must be a dem.genesis.Specimen, got "
+                       f"{type(specimen).__name__}")
+    try:
+        f = float(factor)
+    except (TypeError, ValueError):
+        raise DemError(f"scaled_specimen: factor={factor!r} is not a number") from None
+    if not (math.isfinite(f) and f > 0):
+        raise DemError(f"scaled_specimen: factor={factor!r} must be finite and > 0")
+    settings = dict(specimen.settings)
+    for k in _LENGTH_SETTINGS:
+        if settings.get(k) is not None:
+            settings[k] = float(settings[k]) * f
+    info = {k: (float(v) * f if k.endswith("_m") and isinstance(v, (int, float)) else v)
+            for k, v in specimen.info.items()}
+    info["scaled_by"] = f * float(info.get("scaled_by", 1.0))
+    return dataclasses.replace(specimen, positions_m=specimen.positions_m * f,
+                               radii_m=specimen.radii_m * f, width_m=specimen.width_m * f,
+                               height_m=specimen.height_m * f, settings=settings, info=info)
