@@ -469,6 +469,8 @@ SAVE_SPECIMEN = None   # `--save-specimen`: where a specimen made by genesis is 
 PROFILE_MM = None      # `--profile-mm`: bin of the force profile along each cut [mm]
 POROSITY_TOLERANCE = None  # `--porosity-tolerance`: genesis's accepted porosity miss [-]
 GAP_MIN_MM = 0.1       # shortest force-free gap counted by the profile [mm]
+STEADY_MM = None       # `--steady-mm A B`: travel window of the steady-window Fs [mm]
+SERIES_DIR = None      # `--series-dir`: where each cut's time series is written
 
 
 def get_specimen(name, fine_factor=None, size_mm=None, genesis_seed=0):
@@ -533,12 +535,36 @@ def cut(sp, depth_mm, speed=1.0, length_mm=6.0, layer_mm=5.0, block_mm=None,
     row = summarize(res, porosity=MAT.porosity)
     if PROFILE_MM:
         row.update(chip_profile(res, depth_mm * 1e-3, st.thickness_m, PROFILE_MM * 1e-3))
+    if STEADY_MM:
+        row.update(steady_window(res, st.thickness_m, *STEADY_MM))
+    if SERIES_DIR:
+        Path(SERIES_DIR).mkdir(parents=True, exist_ok=True)
+        name = f"cut_d{depth_mm:g}mm_seed{seed}_v{speed:g}_sf{safety:g}_n{st.n}.csv"
+        res.series[["time_s", "tip_x_m", "tip_y_m", "fx_N", "fy_N", "bonds_broken"]].assign(
+            depth_m=depth_mm * 1e-3, thickness_m=st.thickness_m).to_csv(
+                Path(SERIES_DIR) / name, index=False)
     row.update(depth_mm=depth_mm, seed=seed, wall_s=time.time() - t0, n=st.n, dt_s=run.sim.dt_s,
                bond_energy_J_m2=bond_energy_J_m2(st),
                eps_over_ucs=row["specific_energy_Pa"] / 1e6 / UCS_MPA,
                contact_fraction=float(np.mean(res.series["fx_N"].to_numpy()
                                               [len(res.series) // 5:] > 0)))
     return row
+
+
+def steady_window(res, thickness_m, a_mm, b_mm):
+    """Mean Fs per unit width [N/m] over the travel from `a_mm` to `b_mm` after the
+    first contact (`--steady-mm`: skips the start-up, where crushed rock builds up in
+    front of the face, and the far-wall tail), with the travel it covers [mm]."""
+    x = res.series["tip_x_m"].to_numpy()
+    fs = res.series["fx_N"].to_numpy() / thickness_m
+    on = fs > 0
+    if not on.any():
+        return {"fs_steady_N": float("nan"), "steady_travel_mm": 0.0}
+    u = (x - x[int(np.argmax(on))]) * 1e3
+    m = (u >= a_mm) & (u <= b_mm)
+    cover = float(u[m].max() - u[m].min()) if m.sum() > 1 else 0.0
+    return {"fs_steady_N": float(fs[m].mean()) if m.any() else float("nan"),
+            "steady_travel_mm": cover}
 
 
 def chip_profile(res, depth_m, thickness_m, bin_m):
@@ -582,6 +608,11 @@ def print_row(tag, r):
           f"eps={r['specific_energy_Pa'] / 1e6:6.1f} MPa ({r['eps_over_ucs']:.2f} UCS)  "
           f"MSE={r['mse_thesis_Pa'] / 1e6:6.1f} MPa  contact={r['contact_fraction']:.2f}  "
           f"cracks={r['crack_events']}  wall={r['wall_s']:.0f} s", flush=True)
+    if "fs_steady_N" in r:
+        print(f"{tag}   steady window {STEADY_MM[0]:g}-{STEADY_MM[1]:g} mm after the first "
+              f"contact ({r['steady_travel_mm']:.1f} mm covered): Fs {r['fs_steady_N'] / 1e3:.2f}"
+              f" kN/m, {r['fs_steady_N'] / (UCS_MPA * 1e3 * r['depth_mm']):.2f} UCS x d",
+              flush=True)
     if "profile_lines" in r:
         print("\n".join(r["profile_lines"]))
         print(f"{tag}   from the first contact: in contact {r['contact_after_first']:.2f} "
@@ -724,10 +755,11 @@ def study_regimes(a):
     tables = []
     for name in a.csv_in:
         t = pd.read_csv(name)
-        missing = {"depth_m", "fs_mean_N"} - set(t.columns)
+        col = a.fs_column
+        missing = {"depth_m", col} - set(t.columns)
         if missing:
             raise SystemExit(f"{name}: no column(s) {sorted(missing)}; is it a scratch --csv file?")
-        print_regimes(f"[{name}]", t["depth_m"].to_numpy(), t["fs_mean_N"].to_numpy())
+        print_regimes(f"[{name}] {col}", t["depth_m"].to_numpy(), t[col].to_numpy())
         tables.append(t)
     if len(tables) > 1:
         t = pd.concat(tables)
@@ -741,7 +773,7 @@ def study_regimes(a):
             print(f"[all files] note: the cuts are on blocks of {len(by)} particle counts "
                   f"(count: depths [mm]) {by}; a change of specimen is confounded with the "
                   "depths it covers", flush=True)
-        print_regimes("[all files]", t["depth_m"].to_numpy(), t["fs_mean_N"].to_numpy())
+        print_regimes(f"[all files] {col}", t["depth_m"].to_numpy(), t[col].to_numpy())
 
 
 def study_speed(a):
@@ -1030,9 +1062,25 @@ def main():
                     metavar=("FT", "FC"),
                     help="multiply the bond tensile strength by FT and the cohesion by FC "
                          "(not recalibrated; brittleness --ucs-fine measures the result)")
+    ap.add_argument("--steady-mm", type=float, nargs=2, default=None, metavar=("A", "B"),
+                    help="scratch, transition: also report the mean Fs over the travel "
+                         "from A to B mm after the first contact (fs_steady_N; regimes "
+                         "--fs-column fs_steady_N fits it)")
+    ap.add_argument("--series-dir", default=None,
+                    help="scratch, transition: write each cut's time series (tip path, "
+                         "forces, bonds broken) as CSV into this folder")
+    ap.add_argument("--fs-column", default="fs_mean_N",
+                    help="regimes: the force column to fit (fs_mean_N, or fs_steady_N "
+                         "from --steady-mm) [N/m]")
     a = ap.parse_args()
-    global SAVE_SPECIMEN, UCS_MPA, PROFILE_MM, POROSITY_TOLERANCE
+    global SAVE_SPECIMEN, UCS_MPA, PROFILE_MM, POROSITY_TOLERANCE, STEADY_MM, SERIES_DIR
     SAVE_SPECIMEN = a.save_specimen
+    SERIES_DIR = a.series_dir
+    if a.steady_mm is not None:
+        lo, hi = a.steady_mm
+        if not (0 <= lo < hi):
+            raise SystemExit(f"--steady-mm {lo:g} {hi:g}: need 0 <= A < B")
+        STEADY_MM = (lo, hi)
     POROSITY_TOLERANCE = a.porosity_tolerance
     PROFILE_MM = a.profile_mm
     set_material(a.material)
