@@ -344,6 +344,11 @@ def fit_from_dem_cuts(table, depth_col=None):
     r2s, r2n = centred(fs, rs), centred(fn, rn)
     ri = sm.OLS(fs, sm.add_constant(d, has_constant="add")).fit()
     a, pa = float(ri.params[0]), float(ri.pvalues[0]) if len(d) > 2 else math.nan
+    scale = 64.0 * np.finfo(float).eps * float(np.abs(fs).max())
+    if float(ri.ssr) <= len(d) * scale ** 2:
+        # the cuts lie on one line to round-off: the t test divides round-off by
+        # round-off, so the intercept counts as significant only beyond round-off
+        pa = 0.0 if abs(a) > scale else 1.0
     warns = []
     for lab, r2 in (("F_s", r2s), ("F_n", r2n)):
         if not (r2 >= R2_WARN):

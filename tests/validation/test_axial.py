@@ -59,6 +59,21 @@ def test_fit_with_noise_is_within_four_standard_errors():
         assert 0 < f.eps_se_Pa < 0.05 * EPS
 
 
+@pytest.mark.parametrize("eps", [4.0e7, 1.7e6, 3.3e8, 9.1e7])
+def test_exact_line_intercept_is_judged_beyond_round_off(eps):
+    # cuts exactly on F_s/w = eps d: the fitted intercept is round-off (1e-12 N/m at
+    # 40 MPa) and its t test divides round-off by round-off; it must not warn. The same
+    # line lifted by a real intercept (1 % of the mean force) must.
+    t = _cuts(eps=eps)
+    assert not fit_from_dem_cuts(t).warnings
+    lifted = t.assign(fs_mean_N=t["fs_mean_N"] + 0.01 * t["fs_mean_N"].mean())
+    f = fit_from_dem_cuts(lifted)
+    assert f.intercept_p == 0.0
+    assert f.intercept_fs_N_per_m == pytest.approx(0.01 * (t["fs_mean_N"] / WIDTH).mean(),
+                                                   rel=1e-6)
+    assert any("significant intercept" in w for w in f.warnings)
+
+
 def test_fit_says_plainly_when_force_does_not_scale_with_depth():
     f = fit_from_dem_cuts(_cuts(flat=True, noise=0.02))
     assert f.r2_fs < 0.95
