@@ -341,6 +341,60 @@ set-up with ``scratch --profile-mm 1`` (factor 3 unless said):
   mm of travel for 0.9-2.2 mm deep), where it stays: the whole-cut eps falls with
   depth because that tail grows, not the 2-8 mm mean.
 
+Long blocks, and the similarity (2026-12-24, 2 jobs on the 2-core machine): a
+softening ratio of 20 (``--softening-ratio 20``; all-fine UCS at fine factor 3, genesis
+seed 1, 71.2 MPa, sigma_t 8.5 MPa; genesis seed 0 leaves a floater at this size), fine
+factor 3, no cleaning, on one 56 x 16 mm specimen with an 11 mm fine layer (6329 disks,
+genesis seed 0, porosity tolerance 0.04, made once and read back with ``--specimen
+FILE.npz``). Each depth d is cut on a block that leaves at least 8 d of rock ahead at
+the end of the cut, over a travel of max(6 mm, 4 d), and the mean Fs is also taken over
+a steady window from max(2 mm, d) after the first contact to the end (``--steady-mm``)::
+
+    python bench/dem_cutting_study.py scratch --specimen big.npz \
+      --material calibrated_ledgerwood_soft_fine --softening-ratio 20 --clean-level 0 \
+      --layer-mm 16 --block-mm B --length-mm L --steady-mm A E --profile-mm 1 \
+      --ucs-mpa 71.2 --series-dir DIR --depths-mm D --run-seeds 0 1 2 --csv OUT.csv
+
+with (D, L, B) = (0.3, 6, 10), (0.6, 6, 14), (0.9, 6, 17), (1.3, 6, 17), (2.2, 9, 27),
+(3.2, 13, 39), (4.5, 18, 54) mm; 1.5 min a cut at 0.3-0.9 mm, 4 min at 2.2, 8-9 at 3.2
+and 19 at 4.5. eps/UCS over the whole cut, run seeds 0/1/2 (the steady window's in
+brackets): 0.49/0.52/0.54 (0.51/0.57/0.58) at 0.3 mm, 0.25/0.27/0.34 (0.29/0.24/0.37) at 0.6,
+0.41/0.54/0.34 (0.38/0.57/0.34) at 0.9, 0.33/0.47/0.31 (0.31/0.55/0.30) at 1.3,
+0.46/0.44/0.52 (0.48/0.47/0.56) at 2.2, 0.37/0.36/0.39 (0.36/0.36/0.39) at 3.2,
+0.36/0.40/0.41 (0.36/0.41/0.41) at 4.5; mean Fs 11.1, 12.2, 27.5, 34.4, 74.2, 85.2,
+125.0 kN/m; Fn/Fs 0.33-1.03 (0.40-0.57 in 18 of 21 cuts); in contact 0.95-1.00.
+Over 0.3-4.5 mm (1-14 mean fine diameters) Fs grows in proportion to d on the whole:
+the slope of ln eps on ln d is -0.02 [-0.14, +0.09] over the 21 cuts (steady window:
+-0.04 [-0.18, +0.09]; least squares, 95 % t interval). Depth by depth it does not: in
+all three seeds eps is lower at 0.6 mm (0.25-0.34) than at 0.3 (0.49-0.54; mean Fs 12.2
+and 11.1 kN/m), because the run seeds share one packing and the depth picks its layer. The force profile is a
+sawtooth at every depth (per 0.5 d of travel Fs/(UCS d) swings between 0.02 and 1.1:
+chips form and are pushed on, since nothing removes them), but its mean does not fall
+with depth: no
+brittle branch to 14 diameters, so no transition depth (d* > 4.5 mm). ``regimes
+--csv-in ... --fs-column fs_steady_N --ucs-mpa 71.2``: one plateau, eps 0.41 UCS
+(0.40 on the whole-cut Fs), neither fit resolves a transition (one-branch p 0.81;
+plateau end p 1).
+Time step and speed at 0.9 mm (same block, seeds 0-2): half the time step (``--safety
+0.4``) gives eps 0.37/0.35/0.43 UCS against 0.41/0.54/0.34:
+-11 % [-54, +33] (the convergence bench's Welch interval on the change of the mean:
+undecided at three seeds); half the speed (``--speed-m-s 0.5``) gives 0.18/0.29/0.24: -45 %
+[-74, -16], decided above 10 %: at 1 m/s this cut is not quasi-static (MSE -45 %
+[-71, -18] likewise).
+
+Similarity (``tests/dem/test_cutting_similarity.py``, `dem.cutting.specimens.
+scaled_specimen`): with the brittle bond or size-scaled softening bonds a specimen
+scaled by s and cut s d deep (cutter, cleaning zone, travel scaled; same speed and
+pressure) is the same run with every force times s, bit for bit at s = 2, with cleaning
+and mud pressure. So Fs(d; R) = R phi(d / R): any transition depth of these bond laws is
+proportional to the particle size (on specimens large against the chip), and finer
+particles at a fixed depth are the same as a deeper cut at the default size. Read that
+way, the depth series above is also a particle-size study: the slope -0.02 [-0.14, +0.09] puts
+the change of eps with radii / 1.5 at a fixed depth at -5.5 to +3.8 % (95 % interval of the trend;
+single depths on one packing scatter far more, 0.28-0.52 between neighbouring depths).
+A fixed fracture energy breaks the similarity (mean Fs x3.4 instead of x2 in the test):
+the fixed-G series above need not scale with R.
+
 ``brittleness --ucs-fine --fine-factor 3 --seeds 0 1 --bond-strength-factors FT
 FC`` (brittle calibrated material): UCS / Brazilian sigma_t [MPa] per seed, (FT,
 FC) = (1, 1): 51.4/5.6, 61.1/5.0 (UCS/sigma_t 9.2, 12.1); (3, 1): 78.6/12.3,
@@ -771,8 +825,8 @@ def study_regimes(a):
             # e.g. deep cuts on a deeper specimen: the change of specimen lands on a depth
             by = {int(n): sorted(set(g["depth_mm"].round(3))) for n, g in t.groupby("n")}
             print(f"[all files] note: the cuts are on blocks of {len(by)} particle counts "
-                  f"(count: depths [mm]) {by}; a change of specimen is confounded with the "
-                  "depths it covers", flush=True)
+                  f"(count: depths [mm]) {by}; a change of specimen (or of block length) is "
+                  "confounded with the depths it covers", flush=True)
         print_regimes(f"[all files] {col}", t["depth_m"].to_numpy(), t[col].to_numpy())
 
 
