@@ -90,22 +90,55 @@ def load_specimen(name="ledgerwood_seed0") -> Specimen:
 _LENGTH_SETTINGS = ("width_m", "height_m", "r_min_m", "fine_layer_m")
 
 
+def _scaled_lengths(obj, f):
+    """Copy of an ``info`` mapping with every number (or list of numbers) under a key
+    ending in ``_m`` multiplied by `f`, nested mappings included."""
+    out = {}
+    for k, v in obj.items():
+        if isinstance(v, dict):
+            out[k] = _scaled_lengths(v, f)
+        elif k.endswith("_m") and isinstance(v, (int, float)) and not isinstance(v, bool):
+            out[k] = float(v) * f
+        elif k.endswith("_m") and isinstance(v, (list, tuple)) and all(
+                isinstance(x, (int, float)) for x in v):
+            out[k] = [float(x) * f for x in v]
+        else:
+            out[k] = v
+    return out
+
+
 def scaled_specimen(specimen: Specimen, factor) -> Specimen:
     """A geometrically similar specimen: every position, radius and vessel size
     multiplied by `factor` (the same packing and bonds, `factor` times coarser).
 
-    With the out-of-plane thickness kept, the contact stiffness ``k = t E_c`` is
-    unchanged, masses scale as factor^2, forces as factor and the critical time step
-    as factor; with size-scaled bonds (`dem.BondParams.softening_ratio`, or the
-    brittle bond) every bond law is a stress law, so a cut of depth ``factor x d``
-    with a cutter, cleaning zone and travel all scaled by `factor` at the same speed
-    and pressure is the same run in scaled units: every force ``factor`` times as
-    large, the specific energy the same (bit for bit when `factor` is a power of 2:
-    ``tests/dem/test_cutting_similarity.py``). So any length the cuts show, such as
-    the depth where a scratch leaves its ductile plateau, is proportional to the
-    particle size. A bond with a fixed fracture energy G
-    (`dem.BondParams.fracture_energy_J_m2`) breaks the similarity: G carries a
-    length of its own.
+    Why it is useful: with the out-of-plane thickness kept, the 2D contact stiffness
+    ``k = t E_c`` does not depend on the radius, masses scale as factor^2, forces as
+    factor and the critical time step as factor. The brittle bond and the size-scaled
+    softening bond (`dem.BondParams.softening_ratio`) are stress laws. So a
+    fixed-depth cut of depth ``factor x d``, with the cutter, the block, the cleaning
+    zone and the travel all scaled by `factor`, at the same speed and mud pressure, is
+    the same run in scaled units: every force is ``factor`` times as large, the
+    specific energy the same. At a power of 2 every floating-point operation scales
+    exactly and the force history agrees bit for bit
+    (``tests/dem/test_cutting_similarity.py``, with cleaning and mud pressure). At
+    other factors it is the same run in exact arithmetic only: the round-off differs
+    and the chaotic dynamics part ways, so the two runs agree at best statistically.
+    Any length such a cut shows, such as the depth where a scratch leaves its ductile
+    plateau, is therefore proportional to the particle size, with every other length
+    scaled with it.
+
+    Not covered, because each carries a scale of its own:
+
+    - a fixed fracture energy G (`dem.BondParams.fracture_energy_J_m2`, a length
+      G E / sigma^2; the test shows the similarity fails);
+    - a fixed bond radius or length (`BondParams.radius_m`, `length_m`);
+    - bond viscosities (N s/m, N m s/rad);
+    - the tool models of force-controlled runs: W, the masses, the damper C and a
+      `CurveSpring` table would have to scale as factor, factor^2, factor and
+      (force, deflection) x factor.
+
+    Rolling resistance (k_r = k_s R^2, cap mu_r R Fn) is dimensionally consistent, but
+    it is not tested here.
 
     Parameters
     ----------
@@ -117,9 +150,10 @@ def scaled_specimen(specimen: Specimen, factor) -> Specimen:
     Returns
     -------
     dem.genesis.Specimen
-        The scaled copy (thickness, density, bonds and seed unchanged; the lengths
-        among the settings and the ``info`` entries ending in ``_m`` scaled, and
-        ``info["scaled_by"]`` set).
+        The scaled copy. Thickness, density, bonds and seed are unchanged. The lengths
+        among the settings, and the ``info`` entries ending in ``_m`` (nested ones
+        included), are scaled, and ``info["scaled_by"]`` is set. Genesis's own records,
+        such as ``info["time_step_s"]``, are kept as they were.
     """
     if not isinstance(specimen, Specimen):
         raise DemError(f"scaled_specimen: specimen must be a dem.genesis.Specimen, got "
@@ -134,8 +168,7 @@ def scaled_specimen(specimen: Specimen, factor) -> Specimen:
     for k in _LENGTH_SETTINGS:
         if settings.get(k) is not None:
             settings[k] = float(settings[k]) * f
-    info = {k: (float(v) * f if k.endswith("_m") and isinstance(v, (int, float)) else v)
-            for k, v in specimen.info.items()}
+    info = _scaled_lengths(specimen.info, f)
     info["scaled_by"] = f * float(info.get("scaled_by", 1.0))
     return dataclasses.replace(specimen, positions_m=specimen.positions_m * f,
                                radii_m=specimen.radii_m * f, width_m=specimen.width_m * f,

@@ -121,6 +121,12 @@ def test_scaled_specimen_metadata_and_original_untouched():
     assert s2.info["fine_layer_m"] == pytest.approx(3.0 * sp.info["fine_layer_m"])
     assert s2.info["bond_gap_m"] == pytest.approx(3.0 * sp.info["bond_gap_m"])
     assert s2.info["time_step_s"] == sp.info["time_step_s"]   # genesis's own record
+    # nested lengths (a carved disk's shape) are scaled too
+    disk = dataclasses.replace(sp, info=dict(sp.info, shape={
+        "kind": "disk", "diameter_m": 0.02, "centre_m": [0.01, 0.025]}))
+    assert scaled_specimen(disk, 2.0).info["shape"] == {
+        "kind": "disk", "diameter_m": 0.04, "centre_m": [0.02, 0.05]}
+    assert disk.info["shape"]["diameter_m"] == 0.02
 
 
 @pytest.mark.parametrize("bad", [0.0, -2.0, float("nan"), float("inf"), "two", None])
