@@ -74,6 +74,18 @@ def test_exact_line_intercept_is_judged_beyond_round_off(eps):
     assert any("significant intercept" in w for w in f.warnings)
 
 
+def test_exact_line_over_a_narrow_depth_range_does_not_warn():
+    # the extrapolation to d = 0 amplifies the intercept's round-off by
+    # mean(d) / spread(d) ~ 300 here; 200 exact lines must give no false warning
+    rng = np.random.default_rng(7)
+    d = np.linspace(1.00e-3, 1.01e-3, 8)
+    false = 0
+    for eps in rng.uniform(1e6, 5e8, 200):
+        t = pd.DataFrame({"depth_m": d, "fs_N_per_m": eps * d, "fn_N_per_m": 2 * eps * d})
+        false += bool(fit_from_dem_cuts(t).warnings)
+    assert false == 0
+
+
 def test_fit_says_plainly_when_force_does_not_scale_with_depth():
     f = fit_from_dem_cuts(_cuts(flat=True, noise=0.02))
     assert f.r2_fs < 0.95
