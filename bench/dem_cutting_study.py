@@ -341,59 +341,68 @@ set-up with ``scratch --profile-mm 1`` (factor 3 unless said):
   mm of travel for 0.9-2.2 mm deep), where it stays: the whole-cut eps falls with
   depth because that tail grows, not the 2-8 mm mean.
 
-Long blocks, and the similarity (2026-12-24, 2 jobs on the 2-core machine): a
-softening ratio of 20 (``--softening-ratio 20``; all-fine UCS at fine factor 3, genesis
-seed 1, 71.2 MPa, sigma_t 8.5 MPa; genesis seed 0 leaves a floater at this size), fine
-factor 3, no cleaning, on one 56 x 16 mm specimen with an 11 mm fine layer (6329 disks,
-genesis seed 0, porosity tolerance 0.04, made once and read back with ``--specimen
-FILE.npz``). Each depth d is cut on a block that leaves at least 8 d of rock ahead at
-the end of the cut, over a travel of max(6 mm, 4 d), and the mean Fs is also taken over
-a steady window from max(2 mm, d) after the first contact to the end (``--steady-mm``)::
+Long blocks, the cutter face, and the similarity (2026-12-24, 2 jobs on the 2-core
+machine): a softening ratio of 20 (``--softening-ratio 20``; all-fine UCS at fine factor
+3 from one genesis seed, 1: 71.2 MPa, sigma_t 8.5 MPa; genesis seed 0 leaves a floater
+at this size), fine factor 3, no cleaning, on one 56 x 16 mm specimen with an 11 mm fine
+layer (6329 disks, genesis seed 0, porosity tolerance 0.04, made once and read back with
+``--specimen FILE.npz``). Each depth d is cut on a block that leaves at least 8 d of
+rock ahead at the end of the cut, over a travel of at least max(6 mm, 4 d); the mean Fs
+is also taken over a steady window from max(2 mm, d) after the first contact to the end
+(``--steady-mm``)::
 
     python bench/dem_cutting_study.py scratch --specimen big.npz \
       --material calibrated_ledgerwood_soft_fine --softening-ratio 20 --clean-level 0 \
       --layer-mm 16 --block-mm B --length-mm L --steady-mm A E --profile-mm 1 \
-      --ucs-mpa 71.2 --series-dir DIR --depths-mm D --run-seeds 0 1 2 --csv OUT.csv
+      --ucs-mpa 71.2 --series-dir DIR --depths-mm D --run-seeds 0 1 2 --csv OUT.csv \
+      [--cutter-mm 8]
 
 with (D, L, B) = (0.3, 6, 10), (0.6, 6, 14), (0.9, 6, 17), (1.3, 6, 17), (2.2, 9, 27),
-(3.2, 13, 39), (4.5, 18, 54) mm; 1.5 min a cut at 0.3-0.9 mm, 4 min at 2.2, 8-9 at 3.2
-and 19 at 4.5. eps/UCS over the whole cut, run seeds 0/1/2 (the steady window's in
-brackets): 0.49/0.52/0.54 (0.51/0.57/0.58) at 0.3 mm, 0.25/0.27/0.34 (0.29/0.24/0.37) at 0.6,
-0.41/0.54/0.34 (0.38/0.57/0.34) at 0.9, 0.33/0.47/0.31 (0.31/0.55/0.30) at 1.3,
-0.46/0.44/0.52 (0.48/0.47/0.56) at 2.2, 0.37/0.36/0.39 (0.36/0.36/0.39) at 3.2,
-0.36/0.40/0.41 (0.36/0.41/0.41) at 4.5; mean Fs 11.1, 12.2, 27.5, 34.4, 74.2, 85.2,
-125.0 kN/m; Fn/Fs 0.33-1.03 (0.40-0.57 in 18 of 21 cuts); in contact 0.95-1.00.
-Over 0.3-4.5 mm (1-14 mean fine diameters) Fs grows in proportion to d on the whole:
-the slope of ln eps on ln d is -0.02 [-0.14, +0.09] over the 21 cuts (steady window:
--0.04 [-0.18, +0.09]; least squares, 95 % t interval). Depth by depth it does not: in
-all three seeds eps is lower at 0.6 mm (0.25-0.34) than at 0.3 (0.49-0.54; mean Fs 12.2
-and 11.1 kN/m), because the run seeds share one packing and the depth picks its layer. The force profile is a
-sawtooth at every depth (per 0.5 d of travel Fs/(UCS d) swings between 0.02 and 1.1:
-chips form and are pushed on, since nothing removes them), but its mean does not fall
-with depth: no
-brittle branch to 14 diameters, so no transition depth (d* > 4.5 mm). ``regimes
---csv-in ... --fs-column fs_steady_N --ucs-mpa 71.2``: one plateau, eps 0.41 UCS
-(0.40 on the whole-cut Fs), neither fit resolves a transition (one-branch p 0.81;
-plateau end p 1).
-Time step and speed at 0.9 mm (same block, seeds 0-2): half the time step (``--safety
-0.4``) gives eps 0.37/0.35/0.43 UCS against 0.41/0.54/0.34:
--11 % [-54, +33] (the convergence bench's Welch interval on the change of the mean:
-undecided at three seeds); half the speed (``--speed-m-s 0.5``) gives 0.18/0.29/0.24: -45 %
-[-74, -16], decided above 10 %: at 1 m/s this cut is not quasi-static (MSE -45 %
-[-71, -18] likewise).
+(3.2, 13, 39), (4.5, 18, 54) mm. eps/UCS over the whole cut, run seeds 0/1/2 (the steady
+window's in brackets), with the default 4 mm cutter (face 3.76 mm high): 0.49/0.52/0.54
+(0.51/0.57/0.58) at 0.3 mm, 0.25/0.27/0.34 (0.29/0.24/0.37) at 0.6, 0.41/0.54/0.34
+(0.38/0.57/0.34) at 0.9, 0.33/0.47/0.31 (0.31/0.55/0.30) at 1.3, 0.46/0.44/0.52
+(0.48/0.47/0.56) at 2.2, 0.37/0.36/0.39 (0.36/0.36/0.39) at 3.2, 0.36/0.40/0.41 at 4.5
+(the face buried: discarded; the bench now refuses a depth at or below the face); mean
+Fs 11.1, 12.2, 27.5, 34.4, 74.2, 85.2 kN/m at 0.3-3.2 mm; Fn/Fs 0.45-0.57 in 16 of the 18
+cuts at 0.3-3.2 mm (0.33 and 1.03 in the others); in contact 0.95-1.00; 1-1.6 min a cut
+at 0.3-1.3 mm, 4 min at 2.2, 8-9 at 3.2. With ``--cutter-mm 8`` (face 7.5 mm), seeds 0/1:
+0.69/0.78 (0.71/0.82) at 3.2 mm, 0.81/0.73 (0.83/0.72) at 4.5 (Fs
+158/177 and 261/234 kN/m, Fn/Fs 0.41-0.48; 7 min a cut at 3.2, 16-17 at 4.5).
+
+So without cleaning eps depends on the height of the face: at 3.2 mm it doubles (0.37 ->
+0.74 UCS on the seed means) when the face is 7.5 mm high instead of 3.76. The crushed rock
+piles up in front of the face (nothing removes it) and with the short face it spills
+over the top: the force profiles of the 4 mm cutter at 3.2 mm rise to 0.50-0.67 UCS x d
+after 1-1.5 d of travel and then fall to 0.18-0.38, where the 8 mm cutter's stay at
+0.48-1.05 after the first 1.5 d. The shallow cuts (face/d >= 2.9 at 0.3-1.3 mm) may be affected less, but this
+series cannot tell. What it does show: on long blocks with a face high enough, eps at
+3.2-4.5 mm (10-14 mean fine diameters) is 0.69-0.81 UCS, above the 0.28-0.52 of the
+shallow cuts; it does not fall with depth, so no brittle branch shows and no transition
+depth is found. Without cleaning the cut is a bulldozer whose force depends on the face
+height and the debris it pushes, not a clean measure of the cutting regime. The force
+profile is a sawtooth at every depth (per 0.5 d of travel Fs/(UCS d) between 0.00 and
+2.6 at 0.3 mm, 0.02-1.13 deeper).
+
+Time step and speed at 0.9 mm (4 mm cutter, same block, seeds 0-2): half the time step
+(``--safety 0.4``) gives eps 0.37/0.35/0.43 UCS against 0.41/0.54/0.34: -11 % [-54, +33]
+(the convergence bench's Welch interval on the change of the mean: undecided at three
+seeds); half the speed (``--speed-m-s 0.5``) gives 0.18/0.29/0.24: -45 % [-74, -16],
+decided above 10 %: at 1 m/s this cut is not quasi-static (MSE -45 % [-71, -18]).
 
 Similarity (``tests/dem/test_cutting_similarity.py``, `dem.cutting.specimens.
-scaled_specimen`): with the brittle bond or size-scaled softening bonds a specimen
-scaled by s and cut s d deep (cutter, cleaning zone, travel scaled; same speed and
-pressure) is the same run with every force times s, bit for bit at s = 2, with cleaning
-and mud pressure. So Fs(d; R) = R phi(d / R): any transition depth of these bond laws is
-proportional to the particle size (on specimens large against the chip), and finer
-particles at a fixed depth are the same as a deeper cut at the default size. Read that
-way, the depth series above is also a particle-size study: the slope -0.02 [-0.14, +0.09] puts
-the change of eps with radii / 1.5 at a fixed depth at -5.5 to +3.8 % (95 % interval of the trend;
-single depths on one packing scatter far more, 0.28-0.52 between neighbouring depths).
-A fixed fracture energy breaks the similarity (mean Fs x3.4 instead of x2 in the test):
-the fixed-G series above need not scale with R.
+scaled_specimen`): with the brittle bond or size-scaled softening bonds (and no fixed
+bond radius or length, no bond viscosity), a specimen scaled by s and cut s d deep, with
+the cutter, block, cleaning zone and travel scaled too, at the same speed and pressure,
+is the same run with every force times s: bit for bit at s = 2, with cleaning and mud
+pressure. So for such fixed-depth cuts Fs(d; R) = R phi(d / R, geometry / R): any
+transition depth of these bond laws scales with the particle size when the geometry
+scales with it, and is proportional to it where the geometry (cutter, block, fine layer)
+is large enough not to matter. A fixed fracture energy breaks the similarity (the scaled
+copy's series-mean Fs is 3.4 times the original's, not 2): the fixed-G series above need
+not scale with R. The depth series above is not a similarity series (its cutter, block
+height and fine layer stay fixed while d changes), and the face height is shown to
+matter, so it does not measure the change with particle size.
 
 ``brittleness --ucs-fine --fine-factor 3 --seeds 0 1 --bond-strength-factors FT
 FC`` (brittle calibrated material): UCS / Brazilian sigma_t [MPa] per seed, (FT,
@@ -524,6 +533,7 @@ PROFILE_MM = None      # `--profile-mm`: bin of the force profile along each cut
 POROSITY_TOLERANCE = None  # `--porosity-tolerance`: genesis's accepted porosity miss [-]
 GAP_MIN_MM = 0.1       # shortest force-free gap counted by the profile [mm]
 STEADY_MM = None       # `--steady-mm A B`: travel window of the steady-window Fs [mm]
+CUTTER_MM = 4.0        # `--cutter-mm`: cutter segment length l (face height l cos 20 deg) [mm]
 SERIES_DIR = None      # `--series-dir`: where each cut's time series is written
 
 
@@ -580,24 +590,34 @@ def cut(sp, depth_mm, speed=1.0, length_mm=6.0, layer_mm=5.0, block_mm=None,
     st.vx_m_s[:] = np.random.default_rng(seed).normal(0.0, 1e-4, st.n)
     alpha = MAT.local_damping if damping is None else damping
     cl = None if level == 0 else Cleaning(level, zone_m=zone_mm * 1e-3, every_steps=every)
+    series_path = None
+    if SERIES_DIR:
+        # refused before the run, never overwritten: runs of another material or set-up
+        # with the same name belong in another folder
+        series_path = Path(SERIES_DIR) / (
+            f"cut_d{depth_mm:g}mm_seed{seed}_v{speed:g}_sf{safety:g}_len{length_mm:g}_"
+            f"block{block:g}_cutter{CUTTER_MM:g}_clean{level}_n{st.n}.csv")
+        if series_path.exists():
+            raise SystemExit(f"--series-dir: {series_path} exists already; give another "
+                             "folder")
+        series_path.parent.mkdir(parents=True, exist_ok=True)
     t0 = time.time()
     run = CuttingRun(st, MAT.contact, dem.DampingParams(alpha),
-                     Cutter(length_m=4e-3, second=second, friction=friction),
+                     Cutter(length_m=CUTTER_MM * 1e-3, second=second, friction=friction),
                      speed_m_s=speed, depth_m=depth_mm * 1e-3, cleaning=cl, safety=safety,
                      keep_history=keep_history)
     res = run.run(length_mm * 1e-3)
+    wall = time.time() - t0
     row = summarize(res, porosity=MAT.porosity)
     if PROFILE_MM:
         row.update(chip_profile(res, depth_mm * 1e-3, st.thickness_m, PROFILE_MM * 1e-3))
     if STEADY_MM:
         row.update(steady_window(res, st.thickness_m, *STEADY_MM))
-    if SERIES_DIR:
-        Path(SERIES_DIR).mkdir(parents=True, exist_ok=True)
-        name = f"cut_d{depth_mm:g}mm_seed{seed}_v{speed:g}_sf{safety:g}_n{st.n}.csv"
+    if series_path is not None:
         res.series[["time_s", "tip_x_m", "tip_y_m", "fx_N", "fy_N", "bonds_broken"]].assign(
-            depth_m=depth_mm * 1e-3, thickness_m=st.thickness_m).to_csv(
-                Path(SERIES_DIR) / name, index=False)
-    row.update(depth_mm=depth_mm, seed=seed, wall_s=time.time() - t0, n=st.n, dt_s=run.sim.dt_s,
+            depth_m=depth_mm * 1e-3, thickness_m=st.thickness_m).to_csv(series_path,
+                                                                         index=False)
+    row.update(depth_mm=depth_mm, seed=seed, wall_s=wall, n=st.n, dt_s=run.sim.dt_s,
                bond_energy_J_m2=bond_energy_J_m2(st),
                eps_over_ucs=row["specific_energy_Pa"] / 1e6 / UCS_MPA,
                contact_fraction=float(np.mean(res.series["fx_N"].to_numpy()
@@ -1126,8 +1146,20 @@ def main():
     ap.add_argument("--fs-column", default="fs_mean_N",
                     help="regimes: the force column to fit (fs_mean_N, or fs_steady_N "
                          "from --steady-mm) [N/m]")
+    ap.add_argument("--cutter-mm", type=float, default=4.0,
+                    help="scratch, transition: cutter segment length l [mm] (the face is "
+                         "l cos 20 deg high: 3.76 mm at the default 4 mm; a cut deeper than "
+                         "the face buries it, and the run is refused)")
     a = ap.parse_args()
     global SAVE_SPECIMEN, UCS_MPA, PROFILE_MM, POROSITY_TOLERANCE, STEADY_MM, SERIES_DIR
+    global CUTTER_MM
+    CUTTER_MM = a.cutter_mm
+    face = CUTTER_MM * np.cos(np.radians(20.0))
+    if a.study in ("scratch", "transition", "speed", "convergence") and a.depths_mm and \
+            max(a.depths_mm) >= face:
+        raise SystemExit(f"--depths-mm {max(a.depths_mm):g}: deeper than the cutter face "
+                         f"({face:.2f} mm high with --cutter-mm {CUTTER_MM:g}); the rock "
+                         "would pass over it: give a longer --cutter-mm")
     SAVE_SPECIMEN = a.save_specimen
     SERIES_DIR = a.series_dir
     if a.steady_mm is not None:
