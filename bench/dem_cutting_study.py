@@ -625,16 +625,24 @@ def cut(sp, depth_mm, speed=1.0, length_mm=6.0, layer_mm=5.0, block_mm=None,
     return row
 
 
+def from_first_contact(res, thickness_m):
+    """The cut's tip x [m], Fs per unit width [N/m] and in-contact flags (Fs > 0),
+    from the first sample in contact on (empty arrays when the cutter never touched)."""
+    x = res.series["tip_x_m"].to_numpy()
+    fs = res.series["fx_N"].to_numpy() / thickness_m
+    on = fs > 0
+    first = int(np.argmax(on)) if on.any() else x.size
+    return x[first:], fs[first:], on[first:]
+
+
 def steady_window(res, thickness_m, a_mm, b_mm):
     """Mean Fs per unit width [N/m] over the travel from `a_mm` to `b_mm` after the
     first contact (`--steady-mm`: skips the start-up, where crushed rock builds up in
     front of the face, and the far-wall tail), with the travel it covers [mm]."""
-    x = res.series["tip_x_m"].to_numpy()
-    fs = res.series["fx_N"].to_numpy() / thickness_m
-    on = fs > 0
-    if not on.any():
+    x, fs, _ = from_first_contact(res, thickness_m)
+    if not x.size:
         return {"fs_steady_N": float("nan"), "steady_travel_mm": 0.0}
-    u = (x - x[int(np.argmax(on))]) * 1e3
+    u = (x - x[0]) * 1e3
     m = (u >= a_mm) & (u <= b_mm)
     cover = float(u[m].max() - u[m].min()) if m.sum() > 1 else 0.0
     return {"fs_steady_N": float(fs[m].mean()) if m.any() else float("nan"),
@@ -647,12 +655,8 @@ def chip_profile(res, depth_m, thickness_m, bin_m):
     the cut from the first contact on: the fraction of travel in contact, the mean and
     peak Fs over UCS x d, and the force-free gaps of at least GAP_MIN_MM (count, the
     longest, their share of the travel)."""
-    x = res.series["tip_x_m"].to_numpy()
-    fs = res.series["fx_N"].to_numpy() / thickness_m
+    x, fs, on = from_first_contact(res, thickness_m)
     ref = UCS_MPA * 1e6 * depth_m          # UCS x d [N/m]
-    on = fs > 0
-    first = int(np.argmax(on)) if on.any() else x.size
-    x, fs, on = x[first:], fs[first:], on[first:]
     lines = []
     for a in np.arange(x[0], x[-1], bin_m) if x.size else []:
         m = (x >= a) & (x < a + bin_m)
@@ -1154,7 +1158,7 @@ def main():
     global SAVE_SPECIMEN, UCS_MPA, PROFILE_MM, POROSITY_TOLERANCE, STEADY_MM, SERIES_DIR
     global CUTTER_MM
     CUTTER_MM = a.cutter_mm
-    face = CUTTER_MM * np.cos(np.radians(20.0))
+    face = Cutter(length_m=CUTTER_MM * 1e-3).face_height_m * 1e3   # the cut()'s cutter
     if a.study in ("scratch", "transition", "speed", "convergence") and a.depths_mm and \
             max(a.depths_mm) >= face:
         raise SystemExit(f"--depths-mm {max(a.depths_mm):g}: deeper than the cutter face "

@@ -348,10 +348,9 @@ def fit_from_dem_cuts(table, depth_col=None):
     if float(ri.ssr) <= len(d) * scale ** 2:
         # the cuts lie on one line to round-off: the t test divides round-off by
         # round-off, so the intercept counts as significant only beyond its own
-        # round-off, the forces' amplified by the extrapolation to d = 0
-        # (sqrt(n (X'X)^-1_00) = sqrt(n sum d^2 / (n sum d^2 - (sum d)^2)))
-        n_, s1, s2 = len(d), float(np.sum(d)), float(d @ d)
-        amp = math.sqrt(n_ * s2 / max(n_ * s2 - s1 ** 2, 1e-300 * s2))
+        # round-off, the forces' amplified by the extrapolation to d = 0,
+        # sqrt(n (X'X)^-1_00) (statsmodels' normalized_cov_params is (X'X)^-1)
+        amp = math.sqrt(len(d) * float(ri.normalized_cov_params[0, 0]))
         pa = 0.0 if abs(a) > scale * amp else 1.0
     warns = []
     for lab, r2 in (("F_s", r2s), ("F_n", r2n)):
