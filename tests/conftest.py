@@ -11,3 +11,28 @@ import pytest  # noqa: E402
 def rng():
     """A seeded generator; tests that need several streams spawn from it."""
     return np.random.default_rng(20261213)
+
+
+# ---------------------------------------------------------------------------
+# The measured public corpus (../shared/real beside the checkout; read-only).
+# Tests read the files in place, never from a copy in the repository, and skip
+# with a clear reason where the folder is absent. BITROCK_REAL_DATA overrides.
+# ---------------------------------------------------------------------------
+from pathlib import Path  # noqa: E402
+
+REAL_DATA = Path(os.environ.get(
+    "BITROCK_REAL_DATA",
+    Path(__file__).resolve().parents[1].parent / "shared" / "real"))
+
+needs_real = pytest.mark.skipif(
+    not (REAL_DATA / "README.md").is_file(),
+    reason=f"the measured corpus ../shared/real is absent (looked in {REAL_DATA}; "
+           "set BITROCK_REAL_DATA to its path)")
+
+
+@pytest.fixture
+def real_data():
+    """Path of ../shared/real (read-only); skips when the corpus is absent."""
+    if not (REAL_DATA / "README.md").is_file():
+        pytest.skip(f"the measured corpus ../shared/real is absent (looked in {REAL_DATA})")
+    return REAL_DATA

@@ -168,7 +168,11 @@ def test_inspect_lists_every_record_of_the_sample_campaign(capsys, sample):
         for key in ("element", "frequency_hz", "amplitude_mm", "preload_kn", "compliance",
                     "dry_mass_g", "gain_db", "trigger_v", "run"):
             if key in f["meta"]:
-                assert e["meta"][key] == pytest.approx(f["meta"][key], rel=1e-9), (f["path"], key)
+                want = f["meta"][key]
+                if isinstance(want, (int, float)) and not isinstance(want, bool):
+                    assert e["meta"][key] == pytest.approx(want, rel=1e-9), (f["path"], key)
+                else:  # text metadata (element, compliance) must match exactly
+                    assert e["meta"][key] == want, (f["path"], key)
         if f["kind"] == "ae":
             assert e["traces"] == f["traces"] and e["rows"] is None
             assert e["sampling_rate_hz"] == 1e7 and e["duration_s"] > 0
