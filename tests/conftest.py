@@ -36,3 +36,12 @@ def real_data():
     if not (REAL_DATA / "README.md").is_file():
         pytest.skip(f"the measured corpus ../shared/real is absent (looked in {REAL_DATA})")
     return REAL_DATA
+
+
+# Hypothesis: CI runs a fixed, derandomized set of examples so that a green run is
+# reproducible; a developer's run explores new random examples (the default).
+from hypothesis import settings as _hyp_settings  # noqa: E402
+
+_hyp_settings.register_profile("ci", derandomize=True, print_blob=True)
+if os.environ.get("CI", "").lower() in ("1", "true", "yes"):
+    _hyp_settings.load_profile("ci")

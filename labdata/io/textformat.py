@@ -108,6 +108,12 @@ def parse_text(source, kind: str | None = None, qc: bool = True):
                           line=line) from None
     except (pd.errors.EmptyDataError, UnicodeDecodeError, ValueError) as exc:
         raise FormatError(path, f"unreadable table: {exc}", line=header_line) from None
+    if len(df.columns) != len(names):
+        # the table parser split the header differently (a lone carriage return or a
+        # quote inside the header row): refuse rather than mislabel the columns
+        raise FormatError(path, f"the header row has {len(names)} fields but the table "
+                          f"parser read {len(df.columns)} (a stray carriage return or quote "
+                          f"in {header!r}?)", line=header_line)
     df.columns = names
     _check_short_rows(body, sep, len(names), len(df), path, header_line)
 

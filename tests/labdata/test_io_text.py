@@ -7,7 +7,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 import pytest
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 
 from labdata.errors import FormatError, InputError, UnitError
@@ -254,8 +254,17 @@ def test_text_round_trip_property(tmp_path_factory, meta, values):
     assert back.meta == meta
 
 
+def test_a_carriage_return_inside_the_header_is_a_format_error():
+    # found by hypothesis (6.177, pandas 3.1): the C parser ends the header at the lone
+    # CR and read one column where the header split gave two
+    with pytest.raises(FormatError, match=r"header row has 2 fields but the table parser "
+                                          r"read 1"):
+        read_actuator(io.BytesIO(b"\x01\r,\x02"), qc=False)
+
+
 @settings(max_examples=60, deadline=None)
 @given(st.binary(max_size=300))
+@example(b"\x01\r,\x02")
 def test_random_bytes_give_format_error_or_record(data):
     try:
         read_actuator(io.BytesIO(data), qc=False)
