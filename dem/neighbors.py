@@ -81,5 +81,6 @@ def touching_pairs(x_m, y_m, r_m, gap_ratio=1e-3):
         return np.zeros((0, 2), dtype=np.int64)
     pairs = verlet_pairs(x, y, r, 2.0 * float(r.max()) * g)
     i, j = pairs[:, 0], pairs[:, 1]
-    d = np.hypot(x[j] - x[i], y[j] - y[i])
+    dx, dy = x[j] - x[i], y[j] - y[i]
+    d = np.sqrt(dx * dx + dy * dy)  # not hypot: see dem.exactness
     return pairs[d <= (r[i] + r[j]) * (1.0 + g)]

@@ -123,7 +123,8 @@ class Cleaning:
         cx, cy = sx / cnt, sy / cnt
         # the zone is the half disc above the lowest point of the cutter: what lies below
         # the groove is rock the cutter has not reached
-        near = (np.hypot(cx - tip_x_m, cy - tip_y_m) <= self.zone_m) & (cy >= tip_y_m)
+        ex, ey = cx - tip_x_m, cy - tip_y_m   # sqrt, not hypot: see dem.exactness
+        near = (np.sqrt(ex * ex + ey * ey) <= self.zone_m) & (cy >= tip_y_m)
         doomed = near & (ext <= self.level)
         doomed[main] = False
         keep = ~doomed[lab]
@@ -149,4 +150,5 @@ def segment_distance(x_m, y_m, x0_m, y0_m, x1_m, y1_m):
     """Distance from points to the segment (x0, y0)-(x1, y1). [m]"""
     dx, dy = x1_m - x0_m, y1_m - y0_m
     t = np.clip(((x_m - x0_m) * dx + (y_m - y0_m) * dy) / (dx * dx + dy * dy), 0.0, 1.0)
-    return np.hypot(x_m - (x0_m + t * dx), y_m - (y0_m + t * dy))
+    ex, ey = x_m - (x0_m + t * dx), y_m - (y0_m + t * dy)
+    return np.sqrt(ex * ex + ey * ey)  # not hypot: see dem.exactness

@@ -207,7 +207,7 @@ def closed_surface(x_m, y_m, r_m, centre_m=None, probe_m=None, n_vertices=None,
     cx, cy = ((float(x[idx].mean()), float(y[idx].mean())) if centre_m is None
               else (float(centre_m[0]), float(centre_m[1])))
     qx, qy, R = x[idx] - cx, y[idx] - cy, r[idx] + probe
-    reach = float(np.max(np.hypot(qx, qy) + R))
+    reach = float(np.max(np.sqrt(qx * qx + qy * qy) + R))  # not hypot: see dem.exactness
     n = (int(np.ceil(2 * np.pi * reach / (0.25 * rmin))) if n_vertices is None
          else int(n_vertices))
     if n < 3:
@@ -232,7 +232,7 @@ def _onto_particles(surface, x, y, r):
     """Vertices moved radially from the dilated envelope onto the owners' circles."""
     o = surface.owner
     dx, dy = surface.x_m - x[o], surface.y_m - y[o]
-    d = np.hypot(dx, dy)
+    d = np.sqrt(dx * dx + dy * dy)  # not hypot: see dem.exactness
     f = np.where(d > 0, r[o] / np.where(d > 0, d, 1.0), 0.0)
     return x[o] + f * dx, y[o] + f * dy
 

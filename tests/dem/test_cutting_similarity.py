@@ -7,8 +7,14 @@ size-scaled softening bond (one softening ratio kappa_f for every bond) are stre
 laws. So a specimen scaled by s, cut s times deeper with a cutter, cleaning zone and
 travel scaled by s, at the same speed and mud pressure, is the same run in scaled
 units: time and positions times s, forces times s, specific energy unchanged. With
-s = 2 every floating-point operation of the step scales exactly, so the force
-history must agree bit for bit. A bond with a fixed fracture energy G has a length of
+s = 2 every floating-point operation of the run scales exactly on any IEEE-754 CPU and
+library build (``dem.exactness`` says which operations the run may use and why: +, -,
+*, /, sqrt and comparisons on scaled quantities, no libm function such as hypot whose
+rounding differs between machines), so the force history must agree bit for bit. The
+claim is exact, not a tolerance: the cut is chaotic from the first contact (a 2^-50
+relative change of the initial velocities moves the force by 0.1 % at the first contact
+sample and the mean Fs by 10-37 % over the cut), so no tolerance over the run would test
+the similarity, and a single differing rounding anywhere fails this test. A bond with a fixed fracture energy G has a length of
 its own (G E / sigma^2) and must not be similar.
 """
 import dataclasses
