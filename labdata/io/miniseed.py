@@ -87,6 +87,21 @@ def sidecar_path(path) -> Path | None:
     return None
 
 
+def _dist_name(ep) -> str:
+    """The distribution that provides an obspy entry point: an importlib.metadata entry
+    point's ``dist.name`` (obspy >= 1.4.1) or a pkg_resources one's ``project_name``
+    (obspy 1.4.0, whose ``dist`` has no ``name``)."""
+    dist = getattr(ep, "dist", None)
+    for attr in ("name", "project_name"):
+        try:
+            value = getattr(dist, attr)
+        except AttributeError:
+            continue
+        if isinstance(value, str) and value:
+            return value
+    return "obspy"
+
+
 def detect_waveform_format(path) -> str:
     """Name of the obspy waveform format of ``path``; PICKLE is refused.
 
@@ -104,7 +119,7 @@ def detect_waveform_format(path) -> str:
         if name in REFUSED_FORMATS:
             continue
         try:
-            is_format = buffered_load_entry_point(ep.dist.name,
+            is_format = buffered_load_entry_point(_dist_name(ep),
                                                   f"obspy.plugin.waveform.{name}", "isFormat")
         except Exception:  # a plugin that fails to import cannot be the format
             continue
