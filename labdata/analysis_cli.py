@@ -50,8 +50,14 @@ One row per sieve result (files, or folders walked recursively).
 Columns / JSON fields (units in the names):
   sample, run, compliance, wob_kN, source
   dry_mass_g, sieved_mass_g, mass_loss_pct   mass balance (loss in % of the dry mass)
-  d10_um, d30_um, d50_um, d60_um, d90_um     log-linear interpolation of the curve
+  layout                                     retained (masses) | passing (a lab's % passing)
+  interpolation                              how the D-values were read off the curve:
+      log (percent passing vs log10 size; default for retained-mass cuttings samples) or
+      linear (vs size, as soil-lab sheets do; default for percent-passing sheets);
+      --interpolation sets it for all
+  d10_um, d30_um, d50_um, d60_um, d90_um     interpolated sizes [um]; d10_mm, d30_mm, d60_mm
   cu, cc                                     D60/D10 and D30^2/(D10 D60)
+  lab_d10_mm, lab_d30_mm, lab_d60_mm, lab_cu, lab_cc  the lab's own values from the sheet
   best_model                                 lowest AIC of rosin-rammler, ggs, lognormal
   rr_x0_um, rr_n, ggs_k_um, ggs_m, ln_d50_um, ln_sigma  fitted parameters, each with
       _ci_low / _ci_high (e.g. rr_x0_ci_low_um)
@@ -60,7 +66,11 @@ Columns / JSON fields (units in the names):
 JSON: {"samples": [...], "passing": {sample: [{aperture_um, size_um, retained_g,
 retained_pct, passing_pct}]}, "d50_trend": [{compliance, n, slope_um_per_kN,
 slope_ci_low_um_per_kN, slope_ci_high_um_per_kN, p_value, r2}] (OLS of D50 on WOB),
-"failures": [{path, message}]}.
+"lab_comparison": [{sample, quantity, computed, lab, lab_cell, decimals, abs_diff, agree,
+rule, interpolation}], "failures": [{path, message}]}.
+A workbook (.xlsx, .xlsm, .ods) gives every sample it holds (several sheets, or several
+sample columns/rows in one sheet); what each sheet was read as is in the record's
+provenance (bitrock inspect).
 """
 
 
@@ -140,10 +150,16 @@ def drilloff_report(paths, *, rated_rpm=None, bit_diameter_mm=None, mu=None,
     return curves, founder, failures, window
 
 
-def sieve_report(paths, confidence=0.95):
-    """Analyse every sieve result in ``paths``; return ``(table, psds, failures, d50_trend)``."""
+def sieve_report(paths, confidence=0.95, interpolation="auto", layout="auto"):
+    """Analyse every sieve result in ``paths``; return ``(table, psds, failures, d50_trend)``.
+
+    Every sample of a workbook is analysed (`labdata.io.excel.sieve_records`);
+    ``interpolation`` and ``layout`` as in `labdata.analysis.cuttings.sieve_table` and
+    `labdata.io.excel.read_sieve_workbook`.
+    """
     from .analysis.cuttings import percent_passing, sieve_table
-    records, failures = collect_records(paths, "sieve")
+    from .io.excel import sieve_records
+    records, failures = sieve_records(paths, collect_records, layout=layout)
     explicit = {str(Path(p)) for p in paths if not Path(p).is_dir()}
     psds = []
     for rec in records:
@@ -157,7 +173,7 @@ def sieve_report(paths, confidence=0.95):
         raise InputError(f"no sieve result could be analysed in {', '.join(map(str, paths))}"
                          + ("".join(f"; {a}: {b}" for a, b in failures[:3])))
     from .analysis.cuttings import d50_trend
-    table = sieve_table(psds, confidence)
+    table = sieve_table(psds, confidence, interpolation=interpolation)
     return table, psds, failures, d50_trend(table, confidence=confidence)
 
 
@@ -189,15 +205,22 @@ def _drilloff(args) -> int:
 
 
 def _sieve(args) -> int:
-    table, psds, failures, trend = sieve_report(args.paths, confidence=args.confidence)
+    from .analysis.cuttings import lab_comparison, sieve_summary_lines
+    table, psds, failures, trend = sieve_report(args.paths, confidence=args.confidence,
+                                                interpolation=args.interpolation,
+                                                layout=args.layout)
+    lab = lab_comparison(table, psds)
     if args.json:
         passing = {p.name: p.table for p in psds}
         print(jsonio.dumps({"samples": table, "passing": passing, "d50_trend": trend,
+                            "lab_comparison": lab,
                             "failures": [{"path": a, "message": b} for a, b in failures]}))
         return 0
     _print_table(table, ["sample", "compliance", "wob_kN", "dry_mass_g", "mass_loss_pct",
-                         "d10_um", "d50_um", "d90_um", "cu", "cc", "best_model", "rr_x0_um",
-                         "rr_n", "rr_r2"])
+                         "d10_um", "d30_um", "d50_um", "d60_um", "d90_um", "cu", "cc",
+                         "best_model", "rr_x0_um", "rr_n", "rr_r2"])
+    for line in sieve_summary_lines(table, lab):
+        print(line)
     for a, b in failures:
         print(f"failed: {a}: {b}")
     return 0
@@ -238,6 +261,13 @@ def register(subparsers) -> None:
     s.add_argument("paths", nargs="+", metavar="FILE_OR_FOLDER")
     s.add_argument("--json", action="store_true", help="JSON output (fields below)")
     s.add_argument("--confidence", type=_confidence, default=0.95, help="interval level")
+    s.add_argument("--interpolation", choices=("auto", "linear", "log"), default="auto",
+                   help="D-values from percent passing interpolated against size (linear) or "
+                        "log10 size (log); auto: linear for percent-passing sheets, log for "
+                        "retained-mass samples (default)")
+    s.add_argument("--layout", choices=("auto", "passing", "retained"), default="auto",
+                   help="what workbook sample columns without a unit hold (default: read "
+                        "from the header cells)")
     s.set_defaults(func=_sieve)
 
 

@@ -33,6 +33,10 @@ sieve_mass_loss        sieve     sum retained below ``dry_mass_g`` beyond the D6
 sieve_mass_gain        sieve     sum retained above ``dry_mass_g`` beyond the tolerance
 sieve_negative_mass    sieve     a negative retained mass
 sieve_order            sieve     apertures not strictly decreasing
+passing_not_monotonic  sieve     percent passing rises toward a finer sieve (percent-passing
+                                 records: the curve is read as given, D-values may be ambiguous)
+passing_out_of_range   sieve     percent passing below 0 or above 100
+sieve_passing_only     sieve     (info) percent passing without a dry mass: no retained masses
 zero_channel           ae        a trace (or all traces of a channel) entirely zero
 sampling_rate          ae        sampling rate differs from `AE_EXPECTED_RATE_HZ`
 =====================  ========  ==========================================================
@@ -52,7 +56,8 @@ import pandas as pd
 from .records import QCFlag
 
 __all__ = ["check", "require_ok", "check_table_time", "check_missing", "check_clipping",
-           "check_drift", "check_actuator", "check_drilloff", "check_sieve", "check_ae",
+           "check_drift", "check_actuator", "check_drilloff", "check_sieve", "check_passing",
+           "check_ae",
            "measured_frequency", "measured_amplitude", "JITTER_MAX", "GAP_FACTOR", "DRIFT_MAX",
            "AMPLITUDE_TOL", "FREQUENCY_TOL", "SIEVE_MASS_TOL_PCT", "AE_RANGE_V",
            "AE_EXPECTED_RATE_HZ", "ZERO_RUN_MIN", "WOB_DRIFT_MAX", "NEGATIVE_WOB_FRACTION",
@@ -486,9 +491,15 @@ def check_drilloff(record) -> list[QCFlag]:
 
 
 def check_sieve(record) -> list[QCFlag]:
-    """Mass balance against the dry mass (ASTM D6913), negative masses, sieve order."""
+    """Mass balance against the dry mass (ASTM D6913), negative masses, sieve order;
+    for a percent-passing record (``passing_pct``) the shape of the curve."""
     df, meta = record.data, record.meta
     out = check_missing(df)
+    if "passing_pct" in df.columns:
+        out += check_passing(df, meta)
+        derived = "retained_g" in (record.provenance or {}).get("derived_columns", ())
+        if derived or "retained_g" not in df.columns:
+            return out  # derived masses balance by construction; their sign is the curve's
     m = df["retained_g"].to_numpy(dtype=float)
     neg = m < 0
     if neg.any():
@@ -522,6 +533,36 @@ def check_sieve(record) -> list[QCFlag]:
                           f"retained masses sum to {total:.4g} g, {-diff_pct:.3g} % more than "
                           f"the {dry:.4g} g dry mass (tolerance {SIEVE_MASS_TOL_PCT:g} %)",
                           "retained_g", -diff_pct))
+    return out
+
+
+def check_passing(df, meta) -> list[QCFlag]:
+    """Percent passing within 0-100 % and non-increasing toward finer sieves."""
+    out = []
+    a = df["aperture_um"].to_numpy(dtype=float)
+    p = df["passing_pct"].to_numpy(dtype=float)
+    ok = np.isfinite(a) & np.isfinite(p)
+    a, p = a[ok], p[ok]
+    bad = (p < 0) | (p > 100.0)
+    if bad.any():
+        k = int(np.flatnonzero(bad)[0])
+        out.append(QCFlag("passing_out_of_range", "error",
+                          f"{int(bad.sum())} percent-passing value(s) outside 0-100 %, first "
+                          f"{p[k]:g} % at {a[k]:g} um", "passing_pct", float(p[k])))
+    order = np.argsort(-a, kind="stable")
+    a, p = a[order], p[order]
+    rise = np.flatnonzero(np.diff(p) > 0)
+    if rise.size:
+        k = int(rise[0])
+        out.append(QCFlag("passing_not_monotonic", "warning",
+                          f"percent passing rises toward finer sieves at {rise.size} place(s): "
+                          f"from {p[k]:g} % at {a[k]:g} um to {p[k + 1]:g} % at {a[k + 1]:g} um "
+                          "(a typing error or mixed-up sieve?); D-values take the first "
+                          "crossing from the fine end", "passing_pct", float(p[k + 1] - p[k])))
+    if meta.get("dry_mass_g") is None:
+        out.append(QCFlag("sieve_passing_only", "info",
+                          "percent passing without dry_mass_g: retained masses cannot be "
+                          "derived and the D6913 mass balance cannot be checked"))
     return out
 
 

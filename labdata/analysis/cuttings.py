@@ -9,12 +9,24 @@ the pan as aperture 0, ``meta["dry_mass_g"]`` the mass before sieving) gives
   (``basis="dry"``: the lost mass is then counted as coarse). The mass
   balance (loss in % of the dry mass) is reported and a loss above
   ``loss_warn_pct`` is flagged; masses exceeding the dry mass are refused.
-- `characteristic_sizes`: D10, D30, D50, D60, D90 by linear interpolation of
-  percent passing against log10(size) between the bracketing points of the
-  curve (the semi-log reading of the gradation curve, as in ASTM D6913 and
-  D2487). The pan's material is put at the assigned 10 um, so the curve starts
-  at (10 um, 0 %); a D beyond the coarsest sieve is NaN, never extrapolated.
-  Cu = D60/D10, Cc = D30^2/(D10 D60).
+- `characteristic_sizes`: D10, D30, D50, D60, D90 by interpolation between the
+  bracketing points of the curve, either of percent passing against log10(size)
+  (``interpolation="log"``, the default: the semi-log reading of the gradation
+  curve, as in ASTM D6913 and D2487) or against size itself
+  (``interpolation="linear"``: what soil labs' spreadsheets do, e.g. Excel
+  ``FORECAST.LINEAR`` over the two bracketing sieves; the NGI workbook's d10, d30,
+  d60 are exactly this). For retained-mass samples the pan's material is put at the
+  assigned 10 um, so the curve starts at (10 um, 0 %); a percent-passing record
+  (a soil lab's sheet) has no assigned pan size, so a D finer than its finest sieve
+  is NaN; a D beyond the coarsest sieve is NaN, never extrapolated.
+  Cu = D60/D10, Cc = D30^2/(D10 D60). `sieve_table` with ``interpolation="auto"``
+  uses linear for percent-passing records and log for retained-mass records, and
+  says which in its ``interpolation`` column.
+- Percent-passing records (``passing_pct`` in the record, e.g. a lab's workbook
+  read by `labdata.io.excel.read_sieve_workbook`) keep the lab's percentages as
+  given (``basis="passing"``); retained masses come from the dry mass when the
+  sheet gives one, else the per-sieve percentages stand in for them in the fits
+  (the quasi-likelihood intervals do not depend on the scale of the counts).
 - `fit_psd`: Rosin-Rammler, Gates-Gaudin-Schuhmann and log-normal laws,
   fitted to the retained masses by quasi-multinomial maximum likelihood
   (the masses in grams are treated as counts with a dispersion phi estimated
@@ -49,6 +61,7 @@ from ..nomenclature import PAN_APERTURE_UM
 
 __all__ = ["PSD", "PSDFit", "MODELS", "percent_passing", "characteristic_sizes",
            "gradation_coefficients", "fit_psd", "fit_all", "compare_psd", "sieve_table",
+           "lab_comparison", "sieve_summary_lines", "printed", "LAB_KEYS", "INTERPOLATIONS",
            "rosin_rammler_cdf", "ggs_cdf", "lognormal_cdf", "d50_trend"]
 
 
@@ -60,13 +73,14 @@ class PSD:
     ----------
     table : pandas.DataFrame
         ``aperture_um, size_um, retained_g, retained_pct, passing_pct``, coarsest
-        first, the pan last (size 10 um, passing 0).
+        first, the pan last (size 10 um for retained-mass samples, NaN for
+        percent-passing records; passing 0).
     total_g, dry_mass_g : float
         Sum of the sieved masses and pre-sieving mass (NaN if unknown). [g]
     mass_loss_pct : float
         (dry - total)/dry x 100. [%]
     basis : str
-        ``sieved`` or ``dry``.
+        ``sieved``, ``dry`` or ``passing`` (the record's own percent passing).
     meta : dict
         The record's metadata.
     warnings : list of str
@@ -81,10 +95,17 @@ class PSD:
     meta: dict = field(default_factory=dict)
     source: str = "<memory>"
     warnings: list = field(default_factory=list)
+    pan_in_curve: bool = True
+    provenance: dict = field(default_factory=dict)
 
     @property
     def name(self) -> str:
         return str(self.meta.get("sample") or self.meta.get("run") or self.source)
+
+    @property
+    def layout(self) -> str:
+        """``passing`` for a percent-passing record, else ``retained``."""
+        return "passing" if self.basis == "passing" else "retained"
 
 
 def percent_passing(sieve, dry_mass_g=None, *, basis="sieved", loss_warn_pct=2.0,
@@ -114,11 +135,23 @@ def percent_passing(sieve, dry_mass_g=None, *, basis="sieved", loss_warn_pct=2.0
     InputError
         Missing columns, NaN or negative masses, repeated apertures, no pan,
         or sieve masses that exceed the dry mass.
+
+    Notes
+    -----
+    A record with a ``passing_pct`` column (a percent-passing sheet) is taken as
+    given: ``basis="passing"``, retained percentages are the steps of the curve,
+    retained masses the record's (derived from the dry mass) or NaN; ``basis``,
+    ``loss_warn_pct`` and ``balance_tolerance_g`` do not apply.
     """
     if isinstance(sieve, pd.DataFrame):
-        df, meta, source = sieve, {}, "<DataFrame>"
+        df, meta, source, prov = sieve, {}, "<DataFrame>", {}
     else:
         df, meta, source = sieve.data, dict(sieve.meta or {}), str(sieve.source)
+        prov = dict(sieve.provenance or {})
+    if "passing_pct" in df.columns:
+        psd = _passing_psd(df, meta, source, dry_mass_g)
+        psd.provenance = prov
+        return psd
     for col in ("aperture_um", "retained_g"):
         if col not in df.columns:
             raise InputError(f"{source}: sieve result has no {col!r} column")
@@ -174,12 +207,53 @@ def percent_passing(sieve, dry_mass_g=None, *, basis="sieved", loss_warn_pct=2.0
     table = pd.DataFrame({
         "aperture_um": a, "size_um": np.where(a == 0, PAN_APERTURE_UM, a), "retained_g": m,
         "retained_pct": m / denom * 100.0, "passing_pct": finer / denom * 100.0})
-    return PSD(table, total, dry, float(loss), basis, meta, source, warnings)
+    return PSD(table, total, dry, float(loss), basis, meta, source, warnings, provenance=prov)
+
+
+def _passing_psd(df, meta, source, dry_mass_g):
+    """PSD of a percent-passing record (see `percent_passing`, Notes)."""
+    for col in ("aperture_um", "passing_pct"):
+        if col not in df.columns:
+            raise InputError(f"{source}: sieve result has no {col!r} column")
+    a = df["aperture_um"].to_numpy(dtype=float)
+    p = df["passing_pct"].to_numpy(dtype=float)
+    for i in np.flatnonzero(~np.isfinite(a) | ~np.isfinite(p)):
+        raise InputError(f"{source}: row {i + 1} (aperture {a[i]:g} um): missing value")
+    uniq, cnt = np.unique(a, return_counts=True)
+    if np.any(cnt > 1):
+        raise InputError(f"{source}: aperture {uniq[cnt > 1][0]:g} um appears "
+                         f"{cnt[cnt > 1][0]} times")
+    if np.any((p < 0) | (p > 100)):
+        raise InputError(f"{source}: percent passing outside 0-100 % "
+                         f"({p[(p < 0) | (p > 100)][0]:g} %)")
+    order = np.argsort(-a, kind="stable")
+    a, p = a[order], p[order]
+    if a[-1] != 0:  # no pan row: nothing passes the pan, by definition
+        a, p = np.append(a, 0.0), np.append(p, 0.0)
+    m = df["retained_g"].to_numpy(dtype=float)[order] if "retained_g" in df else None
+    if m is not None and m.size != a.size:
+        m = None
+    dry = dry_mass_g if dry_mass_g is not None else meta.get("dry_mass_g")
+    dry = float(dry) if dry is not None else np.nan
+    step = np.concatenate([[100.0], p[:-1]]) - p
+    if m is None:
+        m = step * dry / 100.0 if np.isfinite(dry) else np.full(a.size, np.nan)
+    warnings = []
+    if np.any(step < 0):
+        warnings.append("percent passing rises toward a finer sieve: no distribution fit")
+    if not np.isfinite(dry):
+        warnings.append("percent passing without a dry mass: no retained masses")
+    table = pd.DataFrame({"aperture_um": a, "size_um": np.where(a == 0, np.nan, a),
+                          "retained_g": m, "retained_pct": step, "passing_pct": p})
+    return PSD(table, np.nan, dry, np.nan, "passing", meta, source, warnings,
+               pan_in_curve=False)
 
 
 def _curve(psd_or_size, passing=None):
     if isinstance(psd_or_size, PSD):
         t = psd_or_size.table
+        if not psd_or_size.pan_in_curve:
+            t = t[t["aperture_um"] > 0]
         size, p = t["size_um"].to_numpy(float), t["passing_pct"].to_numpy(float)
     else:
         size = np.asarray(psd_or_size, dtype=float)
@@ -188,8 +262,12 @@ def _curve(psd_or_size, passing=None):
     return size[order], p[order]
 
 
-def characteristic_sizes(psd_or_size, passing_pct=None, percents=(10, 30, 50, 60, 90)):
-    """D-values of a gradation curve by log-linear interpolation.
+INTERPOLATIONS = ("log", "linear")
+
+
+def characteristic_sizes(psd_or_size, passing_pct=None, percents=(10, 30, 50, 60, 90),
+                         interpolation="log"):
+    """D-values of a gradation curve by log-linear (default) or linear interpolation.
 
     Parameters
     ----------
@@ -199,6 +277,8 @@ def characteristic_sizes(psd_or_size, passing_pct=None, percents=(10, 30, 50, 60
         Percent passing at those sizes (when sizes are given). [%]
     percents : sequence of float
         Which D-values. [%]
+    interpolation : {"log", "linear"}
+        Percent passing interpolated against log10(size) or against size. [-]
 
     Returns
     -------
@@ -207,9 +287,15 @@ def characteristic_sizes(psd_or_size, passing_pct=None, percents=(10, 30, 50, 60
 
     Notes
     -----
-    Between the points (x_i, P_i) and (x_j, P_j) bracketing P:
-    log10 D_P = log10 x_i + (P - P_i)/(P_j - P_i) (log10 x_j - log10 x_i).
+    Between the points (x_i, P_i) and (x_j, P_j) bracketing P (the first rising
+    bracket from the fine end):
+    log: log10 D_P = log10 x_i + (P - P_i)/(P_j - P_i) (log10 x_j - log10 x_i);
+    linear: D_P = x_i + (P - P_i)/(P_j - P_i) (x_j - x_i) (Excel
+    ``FORECAST.LINEAR(P, {x_i, x_j}, {P_i, P_j})``).
     """
+    if interpolation not in INTERPOLATIONS:
+        raise InputError(f"interpolation: expected one of {INTERPOLATIONS}, got "
+                         f"{interpolation!r}")
     x, p = _curve(psd_or_size, passing_pct)
     out = {}
     for q in percents:
@@ -219,7 +305,10 @@ def characteristic_sizes(psd_or_size, passing_pct=None, percents=(10, 30, 50, 60
             lo, hi = p[i], p[i + 1]
             if lo <= q <= hi and hi > lo:
                 fr = (q - lo) / (hi - lo)
-                val = 10 ** (np.log10(x[i]) + fr * (np.log10(x[i + 1]) - np.log10(x[i])))
+                if interpolation == "linear":
+                    val = x[i] + fr * (x[i + 1] - x[i])
+                else:
+                    val = 10 ** (np.log10(x[i]) + fr * (np.log10(x[i + 1]) - np.log10(x[i])))
                 break
         out[key] = float(val)
     return out
@@ -334,7 +423,10 @@ def _bins(psd):
     t = psd.table
     a = t["aperture_um"].to_numpy(float)
     sieves = a[a > 0]
-    return sieves, t["retained_g"].to_numpy(float)
+    m = t["retained_g"].to_numpy(float)
+    if not np.all(np.isfinite(m)):  # a percent-passing record without a dry mass
+        m = t["retained_pct"].to_numpy(float)
+    return sieves, m
 
 
 def _probs(f, sieves, theta):
@@ -488,7 +580,16 @@ def compare_psd(a, b, alpha=0.05):
 _SHORT = {"rosin-rammler": "rr", "ggs": "ggs", "lognormal": "ln"}
 
 
-def sieve_table(psds, confidence=0.95):
+def _method(psd, interpolation):
+    if interpolation == "auto":
+        return "linear" if psd.basis == "passing" else "log"
+    if interpolation not in INTERPOLATIONS:
+        raise InputError(f"interpolation: expected auto or one of {INTERPOLATIONS}, got "
+                         f"{interpolation!r}")
+    return interpolation
+
+
+def sieve_table(psds, confidence=0.95, interpolation="auto"):
     """One row per sample: mass balance, D-values, Cu, Cc and the three fits.
 
     Parameters
@@ -497,26 +598,37 @@ def sieve_table(psds, confidence=0.95):
         Gradations.
     confidence : float
         Level of the parameter intervals. [-]
+    interpolation : {"auto", "log", "linear"}
+        D-value interpolation (`characteristic_sizes`); ``auto``: linear for
+        percent-passing records (soil-lab sheets), log for retained-mass samples.
 
     Returns
     -------
     pandas.DataFrame
         ``sample, run, compliance, wob_kN, dry_mass_g, sieved_mass_g,
-        mass_loss_pct, d10_um ... d90_um, cu, cc, best_model`` and per law
-        (prefix ``rr_``, ``ggs_``, ``ln_``) its parameters with ``_ci_low`` /
-        ``_ci_high`` (e.g. ``rr_x0_um``, ``rr_x0_ci_low_um``), ``_r2``,
-        ``_rmse_pct``, ``_aic``.
+        mass_loss_pct, layout, interpolation, d10_um ... d90_um, d10_mm, d30_mm,
+        d60_mm, cu, cc, best_model`` and per law (prefix ``rr_``, ``ggs_``, ``ln_``)
+        its parameters with ``_ci_low`` / ``_ci_high`` (e.g. ``rr_x0_um``,
+        ``rr_x0_ci_low_um``), ``_r2``, ``_rmse_pct``, ``_aic``; the lab's own
+        values where the record has them (``lab_d10_mm, lab_d30_mm, lab_d60_mm,
+        lab_cu, lab_cc``). No fit where the curve rises toward a finer sieve.
     """
     rows = []
     for psd in psds:
-        d = characteristic_sizes(psd)
+        method = _method(psd, interpolation)
+        d = characteristic_sizes(psd, interpolation=method)
         cu, cc = gradation_coefficients(d["d10_um"], d["d30_um"], d["d60_um"])
-        fits, best = fit_all(psd, confidence)
+        monotone = bool(np.all(psd.table["retained_pct"].to_numpy(float) >= 0))
+        fits, best = fit_all(psd, confidence) if monotone else ({}, "")
         row = {"sample": psd.name, "run": str(psd.meta.get("run", "")),
                "compliance": str(psd.meta.get("compliance", "")),
                "wob_kN": float(psd.meta.get("wob_kn", np.nan)),
                "dry_mass_g": psd.dry_mass_g, "sieved_mass_g": psd.total_g,
-               "mass_loss_pct": psd.mass_loss_pct, **d, "cu": cu, "cc": cc,
+               "mass_loss_pct": psd.mass_loss_pct, "layout": psd.layout,
+               "interpolation": method, **d,
+               **{f"d{q}_mm": d[f"d{q}_um"] / 1000.0 for q in (10, 30, 60)},
+               "cu": cu, "cc": cc,
+               **{k: float(psd.meta[k]) for k in LAB_KEYS if psd.meta.get(k) is not None},
                "best_model": best, "warnings": "; ".join(psd.warnings), "source": psd.source}
         for name, fit in fits.items():
             pre = _SHORT[name]
@@ -530,6 +642,104 @@ def sieve_table(psds, confidence=0.95):
             row[f"{pre}_aic"] = fit.aic
         rows.append(row)
     return pd.DataFrame(rows)
+
+
+# The lab's own values a sheet may carry (labdata.io.sieve_sheets) and our column for each.
+LAB_KEYS = {"lab_d10_mm": "d10_mm", "lab_d30_mm": "d30_mm", "lab_d60_mm": "d60_mm",
+            "lab_cu": "cu", "lab_cc": "cc"}
+# Agreement tolerance where the sheet's printed precision is unknown (ODS): relative.
+LAB_REL_TOL = 5e-4
+
+
+def printed(value, decimals):
+    """``value`` as a spreadsheet prints it with ``decimals`` decimals (half away from zero,
+    on the shortest decimal repr: 0.5625 -> ``0.563``, where Python's format gives 0.562)."""
+    from decimal import ROUND_HALF_UP, Decimal
+    q = Decimal(1).scaleb(-int(decimals))
+    return str(Decimal(repr(float(value))).quantize(q, rounding=ROUND_HALF_UP))
+
+
+def lab_comparison(table, psds):
+    """Our D-values, Cu and Cc against the lab's own values read from the sheet.
+
+    Parameters
+    ----------
+    table : pandas.DataFrame
+        From `sieve_table` (same order as ``psds``).
+    psds : sequence of PSD
+        The gradations (their ``provenance["lab_values"]`` give cell and number format).
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per sample and value: ``sample, quantity, computed, lab, lab_cell,
+        decimals, abs_diff, agree, rule, interpolation``. ``agree``: both print the
+        same to the lab's number of decimals (``rule`` says ``printed to 3 decimals``),
+        or, where the sheet keeps no number format, within `LAB_REL_TOL` relative.
+        Empty when no sample carries lab values.
+    """
+    rows = []
+    for (_, r), psd in zip(table.iterrows(), psds):
+        info = (psd.provenance or {}).get("lab_values", {})
+        for key, col in LAB_KEYS.items():
+            lab = psd.meta.get(key)
+            if lab is None:
+                continue
+            ours = float(r[col])
+            dec = (info.get(key) or {}).get("decimals")
+            if dec is not None:
+                agree = printed(ours, dec) == printed(float(lab), dec)
+                rule = f"printed to {dec} decimals"
+            else:
+                agree = bool(abs(ours - lab) <= LAB_REL_TOL * abs(lab))
+                rule = f"within {LAB_REL_TOL:g} relative (no number format)"
+            rows.append({"sample": psd.name, "quantity": col, "computed": ours,
+                         "lab": float(lab), "lab_cell": (info.get(key) or {}).get("cell"),
+                         "decimals": dec, "abs_diff": abs(ours - float(lab)),
+                         "agree": bool(agree), "rule": rule,
+                         "interpolation": r["interpolation"]})
+    return pd.DataFrame(rows, columns=["sample", "quantity", "computed", "lab", "lab_cell",
+                                       "decimals", "abs_diff", "agree", "rule",
+                                       "interpolation"])
+
+
+def sieve_summary_lines(table, lab=None):
+    """Text lines for ``bitrock sieve``: the interpolation used, and the lab comparison.
+
+    Parameters
+    ----------
+    table : pandas.DataFrame
+        From `sieve_table`.
+    lab : pandas.DataFrame, optional
+        From `lab_comparison`.
+    """
+    lines = []
+    for method, g in table.groupby("interpolation", sort=True):
+        how = ("linear interpolation of percent passing against size" if method == "linear"
+               else "interpolation of percent passing against log10(size)")
+        lines.append(f"D-values of {len(g)} sample(s): {how} between the bracketing sieves "
+                     f"({method})")
+    if lab is None or not len(lab):
+        return lines
+    lines.append("")
+    lines.append("lab's own values (read from the sheet) vs computed:")
+    rows = []
+    for sample, g in lab.groupby("sample", sort=False):
+        row = {"sample": sample}
+        for _, r in g.iterrows():
+            dec = r["decimals"]
+            fmt = (lambda v, d=int(dec): printed(v, d)) if dec is not None and dec == dec \
+                else (lambda v: f"{v:.6g}")
+            row[r["quantity"]] = f"{fmt(r['computed'])} / {fmt(r['lab'])}"
+        row["agree"] = "yes" if g["agree"].all() else "NO"
+        row["max_abs_diff"] = f"{g['abs_diff'].max():.2g}"
+        rows.append(row)
+    with pd.option_context("display.width", 200, "display.max_columns", 50):
+        lines += pd.DataFrame(rows).to_string(index=False).splitlines()
+    n_ok = int(lab["agree"].sum())
+    lines.append(f"{n_ok} of {len(lab)} lab values agree ({lab['rule'].iloc[0]}; computed / "
+                 "lab, d in mm)")
+    return lines
 
 
 def d50_trend(table, size_col="d50_um", confidence=0.95):

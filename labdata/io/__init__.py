@@ -4,7 +4,8 @@
 - `labdata.io.lvm` -- LabVIEW Measurement files (actuator);
 - `labdata.io.tdms` -- NI TDMS via npTDMS (actuator);
 - `labdata.io.las` -- LAS 2.0 via lasio (drill-off logs);
-- `labdata.io.excel` -- Excel sheets via openpyxl (sieve results);
+- `labdata.io.excel` -- Excel sheets via openpyxl, ODS via pandas/odf (sieve results,
+  several samples per workbook: `read_sieve_workbook`);
 - `labdata.io.miniseed` -- AE hits, any obspy format except PICKLE, + JSON side-car.
 
 Every reader returns a typed record (`labdata.records`) with canonical columns and
@@ -34,7 +35,7 @@ Writers take ``units`` (quantity -> unit, e.g. ``{"wob": "kg"}``) to write files
 real lab's units; reading converts back.
 """
 from .assemble import LOADER_VERSION, UnitFormatError
-from .excel import read_sieve_xlsx, write_sieve_xlsx
+from .excel import read_sieve_workbook, read_sieve_xlsx, write_sieve_xlsx
 from .las import read_las, write_las
 from .lvm import read_lvm, write_lvm
 from .readers import detect_kind, load, read_actuator, read_ae, read_drilloff, read_sieve
@@ -45,5 +46,6 @@ from .writers import write_actuator, write_ae, write_drilloff, write_sieve
 __all__ = ["read_actuator", "read_drilloff", "read_sieve", "read_ae", "load", "detect_kind",
            "write_actuator", "write_drilloff", "write_sieve", "write_ae", "read_text",
            "write_text", "read_lvm", "write_lvm", "read_tdms", "write_tdms", "read_las",
-           "write_las", "read_sieve_xlsx", "write_sieve_xlsx", "LOADER_VERSION",
+           "write_las", "read_sieve_xlsx", "read_sieve_workbook", "write_sieve_xlsx",
+           "LOADER_VERSION",
            "UnitFormatError"]

@@ -5,7 +5,7 @@ kind       reader                      formats (suffix)
 =========  ==========================  =====================================
 actuator   `read_actuator`             text (.csv .txt), LVM (.lvm), TDMS (.tdms)
 drilloff   `read_drilloff`             text (.csv .txt), LAS 2.0 (.las)
-sieve      `read_sieve`                text (.csv .txt), Excel (.xlsx .xlsm)
+sieve      `read_sieve`                text (.csv .txt), Excel (.xlsx .xlsm), ODS (.ods)
 ae         `read_ae`                   any obspy waveform format but PICKLE
 =========  ==========================  =====================================
 
@@ -90,9 +90,11 @@ def read_drilloff(source, qc: bool = True):
 
 
 def read_sieve(source, qc: bool = True):
-    """Read a sieve result (`SieveResult`) from text or an Excel workbook."""
+    """Read a sieve result (`SieveResult`) from text or an Excel/ODS workbook (a workbook
+    with several samples gives the first, flagged; `labdata.io.read_sieve_workbook`
+    gives all)."""
     sfx = _suffix(source)
-    if sfx in (".xlsx", ".xlsm"):
+    if sfx in (".xlsx", ".xlsm", ".ods"):
         return read_sieve_xlsx(source, qc=qc)
     if sfx in TEXT_SUFFIXES:
         return parse_text(source, "sieve", qc=qc)

@@ -82,7 +82,8 @@ def test_no_table_sheet(tmp_path):
     wb.active.append(["nothing", "here"])
     p = tmp_path / "n.xlsx"
     wb.save(p)
-    with pytest.raises(FormatError, match=r"no sheet with an aperture header row"):
+    with pytest.raises(FormatError, match=r"n\.xlsx: no sheet with a sieve table \(sheets: "
+                                          r"\['Sheet'\]\).*'Sieve size \[mm\]'"):
         read_sieve(p)
 
 
@@ -93,5 +94,5 @@ def test_corrupt_workbook(tmp_path):
         read_sieve(p)
     q = tmp_path / "t.xlsx"
     q.write_text("aperture_um,retained_g\n")
-    with pytest.raises(FormatError, match=r"t\.xlsx: not an Excel \.xlsx workbook"):
+    with pytest.raises(FormatError, match=r"t\.xlsx: not an Excel \.xlsx or OpenDocument \.ods workbook"):
         read_sieve(q)
