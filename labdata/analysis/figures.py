@@ -137,15 +137,25 @@ def psd_figure(psds, fits=None):
         Gradations.
     fits : sequence of PSDFit or None, optional
         One fit per sample (or None) drawn as a line.
+
+    Notes
+    -----
+    The fitted laws are drawn over the sizes of the samples (a decade around them);
+    a percent-passing record's pan has no size and is not drawn.
     """
     fig = Figure(figsize=(6, 4.5))
     ax = fig.subplots()
     fits = list(fits) if fits is not None else [None] * len(psds)
+    sizes = np.concatenate([np.asarray((p.table if isinstance(p, PSD) else p)["size_um"],
+                                       dtype=float) for p in psds]) if len(psds) else []
+    sizes = np.asarray(sizes)[np.isfinite(sizes) & (np.asarray(sizes) > 0)]
+    lo, hi = (sizes.min(), sizes.max()) if sizes.size else (10.0, 4000.0)
     for i, (psd, fit) in enumerate(zip(psds, fits)):
         t = psd.table if isinstance(psd, PSD) else psd
-        ax.semilogx(t["size_um"], t["passing_pct"], "o", color=f"C{i % 10}", label=psd.name)
+        name = psd.name if isinstance(psd, PSD) else f"sample {i + 1}"
+        ax.semilogx(t["size_um"], t["passing_pct"], "o", color=f"C{i % 10}", label=name)
         if isinstance(fit, PSDFit):
-            x = np.logspace(np.log10(10.0), np.log10(4000.0), 200)
+            x = np.logspace(np.log10(lo) - 0.3, np.log10(hi) + 0.3, 200)
             ax.semilogx(x, 100 * fit.cdf(x), "-", color=f"C{i % 10}", lw=0.8)
     ax.set_xlabel("size [µm]")
     ax.set_ylabel("passing [%]")

@@ -46,12 +46,25 @@ def is_xlsx(raw: bytes) -> bool:
 
 
 def _is_header(row) -> bool:
-    """A column-A cell naming the aperture column (``aperture_um``): the long layout."""
+    """A column-A cell naming the aperture column (``aperture_um``; a bare ``aperture``
+    beside a ``retained_g``/``passing_pct`` column, refused later for its missing unit):
+    the long layout. ``Aperture (µm)`` beside sample names is the wide layout."""
     a = row[0] if row else None
     if not isinstance(a, str):
         return False
-    q, _ = parse_name(a.strip())
-    return q is not None and q.name == "aperture" or a.strip().lower().startswith("aperture")
+    q, _ = _quantity(a)
+    if q == "aperture":
+        return True
+    return a.strip().lower().startswith("aperture") and any(
+        isinstance(c, str) and _quantity(c)[0] in ("retained", "passing") for c in row[1:])
+
+
+def _quantity(text):
+    try:
+        q, u = parse_name(text.strip())
+    except Exception:  # noqa: BLE001 - a unit error is reported when the table is read
+        return None, None
+    return (q.name if q is not None else None), u
 
 
 def read_sieve_xlsx(source, sheet: str | None = None, qc: bool = True, layout: str = "auto"):

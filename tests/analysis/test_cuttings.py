@@ -182,3 +182,59 @@ def test_gradation_invariants(masses):
     assert all(10.0 <= v <= 2000.0 for v in finite)
     if np.isfinite(d["d10_um"]) and np.isfinite(d["d60_um"]):
         assert d["d60_um"] / d["d10_um"] >= 1.0
+
+
+# --- percent-passing records, linear interpolation, the lab's own values ---------------
+
+def _passing(p=(100, 96, 92, 88, 80, 70, 50, 30, 15), dry=None, lab=None):
+    meta = {"sample": "lab-sheet", **({} if dry is None else {"dry_mass_g": dry}), **(lab or {})}
+    df = pd.DataFrame({"aperture_um": APERTURES, "passing_pct": list(p) + [0.0]})
+    return SieveResult(df, meta, "sheet.xlsx", {"layout_values": "passing"})
+
+
+def test_linear_interpolation_by_hand():
+    psd = percent_passing(_passing())
+    assert psd.basis == "passing" and not psd.pan_in_curve
+    lin = characteristic_sizes(psd, interpolation="linear")
+    # D60 half-way between 160 um (50 %) and 300 um (70 %); D10 below the finest sieve
+    # (15 % at 37 um) is not measured: a lab sheet assigns the pan no size
+    assert lin["d60_um"] == pytest.approx(230.0, rel=1e-14)
+    assert lin["d30_um"] == pytest.approx(75.0, rel=1e-14)
+    assert math.isnan(lin["d10_um"])
+    assert characteristic_sizes(psd)["d60_um"] == pytest.approx(math.sqrt(160 * 300))
+    with pytest.raises(InputError, match="interpolation: expected one of"):
+        characteristic_sizes(psd, interpolation="spline")
+
+
+def test_passing_psd_table_and_masses():
+    psd = percent_passing(_passing(dry=200.0))
+    t = psd.table
+    assert t["retained_pct"].tolist() == pytest.approx([0, 4, 4, 4, 8, 10, 20, 20, 15, 15])
+    assert t["retained_g"].tolist() == pytest.approx([0, 8, 8, 8, 16, 20, 40, 40, 30, 30])
+    assert math.isnan(t["size_um"].iloc[-1]) and math.isnan(psd.mass_loss_pct)
+    nodry = percent_passing(_passing())
+    assert nodry.table["retained_g"].isna().all()
+    # fits use the percentages as pseudo-counts: same law as the masses give
+    a, b = fit_psd(psd), fit_psd(nodry)
+    assert a.params["x0_um"] == pytest.approx(b.params["x0_um"], rel=1e-6)
+    assert a.ci["x0_um"][0] == pytest.approx(b.ci["x0_um"][0], rel=1e-4)
+    with pytest.raises(InputError, match="percent passing outside 0-100"):
+        percent_passing(_passing(p=(101, 96, 92, 88, 80, 70, 50, 30, 15)))
+
+
+def test_lab_comparison_agrees_and_disagrees():
+    from labdata.analysis.cuttings import lab_comparison, printed, sieve_summary_lines
+    assert printed(0.5625, 3) == "0.563" and printed(2.0, 3) == "2.000"
+    rec = _passing(lab={"lab_d60_mm": 0.230, "lab_d30_mm": 0.076})
+    rec.provenance["lab_values"] = {"lab_d60_mm": {"cell": "C21", "decimals": 3},
+                                    "lab_d30_mm": {"cell": "C20", "decimals": 3}}
+    psds = [percent_passing(rec)]
+    table = sieve_table(psds)
+    assert table["interpolation"].iloc[0] == "linear"
+    lab = lab_comparison(table, psds)
+    got = dict(zip(lab["quantity"], lab["agree"]))
+    assert got == {"d60_mm": True, "d30_mm": False}  # 0.075 computed vs 0.076 typed
+    lines = sieve_summary_lines(table, lab)
+    assert any("1 of 2 lab values agree (printed to 3 decimals" in ln for ln in lines)
+    assert lab_comparison(sieve_table([percent_passing(_example())]),
+                          [percent_passing(_example())]).empty

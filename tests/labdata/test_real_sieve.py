@@ -158,3 +158,14 @@ def test_bitrock_sieve_text_output(capsys, sheet):
     line = next(ln for ln in out.splitlines()
                 if ln.split()[:2] == ["Soil", "C"] and "(" not in ln and " / " in ln)
     assert "0.563 / 0.563" in line and line.rstrip().split()[-2] == "yes"
+
+
+def test_bitrock_sieve_on_the_folder_with_log_interpolation(capsys):
+    """The folder (workbook + README + LICENSE): every sample of the workbook, and the
+    semi-log reading, chosen by option, is reported as such and does not match the lab."""
+    from reports.cli import main
+    assert main(["sieve", str(NGI.parent), "--interpolation", "log", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert len(out["samples"]) == 10
+    assert {s["interpolation"] for s in out["samples"]} == {"log"}
+    assert not any(c["agree"] for c in out["lab_comparison"])
