@@ -37,6 +37,8 @@ passing_not_monotonic  sieve     percent passing rises toward a finer sieve (per
                                  records: the curve is read as given, D-values may be ambiguous)
 passing_out_of_range   sieve     percent passing below 0 or above 100
 sieve_passing_only     sieve     (info) percent passing without a dry mass: no retained masses
+sieve_value_missing    sieve     (loader) an empty cell between reported sieves of a curve
+sieve_more_samples     sieve     (loader, info) read_sieve gave the first of several samples
 zero_channel           ae        a trace (or all traces of a channel) entirely zero
 sampling_rate          ae        sampling rate differs from `AE_EXPECTED_RATE_HZ`
 =====================  ========  ==========================================================

@@ -1,7 +1,11 @@
-"""Sieve results in Excel workbooks (openpyxl, ``.xlsx``/``.xlsm``).
+"""Sieve results in Excel (openpyxl, ``.xlsx``/``.xlsm``) and OpenDocument (``.ods``) workbooks.
 
-Sheet layout (written by `write_sieve_xlsx`, expected by `read_sieve_xlsx`), one
-sample per sheet named ``sieve``::
+`read_sieve_workbook` returns every sample of a workbook, `read_sieve_xlsx` the first
+(flagged ``sieve_more_samples`` when there are more). Each sheet is read in the layout
+its header cells show (`labdata.io.sieve_sheets`): samples side by side in columns (or
+rows) under a size label such as ``Sieve size [mm]``, giving retained mass or percent
+passing, with per-sample rows for the dry mass and the lab's own d-values; or the
+long layout below, one sample per sheet, which `write_sieve_xlsx` writes::
 
     A            B
     sample       run-07          <- metadata: key in A, value in B (one per row)
@@ -9,16 +13,18 @@ sample per sheet named ``sieve``::
     dry_mass_g   41.87
                                  <- optional blank row(s)
     aperture_um  retained_g      <- header row: the first row whose A cell names an
-    2000         0.41               aperture column (any length unit)
-    ...
+    2000         0.41               aperture column (any length unit); passing_pct
+    ...                             instead of retained_g for a percent-passing record
     0            3.20            <- aperture 0 = the pan
 
 Keys may carry a leading ``#`` and a trailing ``:`` (as typed by hand). Cell values keep
 their Excel type (number, text, boolean; an empty cell is None in metadata and NaN in
 the table; Excel has no empty text). openpyxl writes numbers with 16 significant
 digits, so a float comes back within 5e-16 relative, not always bit for bit. The table
-ends at the first empty row. When the workbook has several sheets, the first one
-holding an aperture header is read. Errors name the Excel row number (as ``line``).
+ends at the first empty row. Errors of the long layout name the Excel row number (as
+``line``), those of the others the sheet and cell. Formula cells are read from their
+stored results; a formula without one (a workbook written by a program and never
+recalculated) is refused where a number is needed.
 """
 from __future__ import annotations
 

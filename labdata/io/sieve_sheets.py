@@ -61,6 +61,7 @@ from ..nomenclature import PAN_APERTURE_UM
 from ..records import SieveResult
 from ..units import convert, resolve_unit
 from .assemble import LOADER_VERSION, canonical_frame, canonical_meta, sha256_hex
+from .naming import parse_name
 
 __all__ = ["Grid", "parse_grid", "cell_name", "LAYOUTS", "MASS_SUM_TOL_PCT"]
 
@@ -87,7 +88,8 @@ _CC = re.compile(r"^\s*(c\s*_?\s*c|c\s*_?\s*z|curvature(\s+coefficient)?|"
                  r"coefficient of (curvature|gradation))\s*(\[\s*-?\s*\])?\s*$", re.IGNORECASE)
 _DRY = re.compile(r"dry|total|sample|initial|before|einwaage|trocken|mass|weight",
                   re.IGNORECASE)
-_NOT_DRY = re.compile(r"retain|loss|pan|fines|wash|lost|passing", re.IGNORECASE)
+_NOT_DRY = re.compile(r"retain|loss|pan|fines|wash|lost|passing|wet|moist|tare|container|"
+                      r"dish|bowl", re.IGNORECASE)
 _UNIT_ALIASES = {"µm": "um", "μm": "um", "micron": "um", "microns": "um", "%": "pct",
                  "mm.": "mm", "gr": "g", "grams": "g", "gram": "g"}
 
@@ -194,10 +196,13 @@ def _dimension(sym):
 
 
 def _size_label(v):
-    """Length unit of a size label cell (``Sieve size Ø [mm]``), else None."""
-    if not isinstance(v, str) or not _SIZE_WORDS.search(v):
+    """Length unit of a size label cell (``Sieve size Ø [mm]``, or ``[mm]`` alone), else
+    None."""
+    if not isinstance(v, str):
         return None
     label, sym = _unit_of(v)
+    if not _SIZE_WORDS.search(v) and label.strip(" []()") != "":
+        return None
     if sym and _dimension(sym) == "length":
         return sym
     return None
@@ -262,10 +267,10 @@ def parse_grid(grid: Grid, path, raw, fmt, layout="auto", qc=True) -> list[Sieve
                 sizes = _size_rows(g, i, j, unit)
                 if len(sizes) < 2:
                     continue
-                recs, rows = _block(g, i, j, unit, sizes, path, raw, fmt, layout, qc)
+                recs, rows, cols = _block(g, i, j, unit, sizes, path, raw, fmt, layout, qc)
                 out += recs
                 for r in rows:
-                    for jj in range(m):
+                    for jj in [j] + cols:
                         used.add((g.transposed, r, jj))
                         used.add((not g.transposed, jj, r))
     if out:
@@ -278,14 +283,15 @@ def parse_grid(grid: Grid, path, raw, fmt, layout="auto", qc=True) -> list[Sieve
 def _unread(grid, used):
     """Rows of the sheet with content that no block read, as ``"24-38 (B24: ...)"``."""
     n, m = grid.shape
-    rows = [i for i in range(n) if any(not _empty(grid.get(i, j)) for j in range(m))
-            and not any((False, i, j) in used for j in range(m))]
+    rows = [i for i in range(n) if any(not _empty(grid.get(i, j)) and (False, i, j) not in used
+                                       for j in range(m))]
     spans, start = [], None
     for k, i in enumerate(rows):
         if start is None:
             start = i
         if k + 1 == len(rows) or rows[k + 1] != i + 1:
-            first = next(j for j in range(m) if not _empty(grid.get(start, j)))
+            first = next(j for j in range(m) if not _empty(grid.get(start, j))
+                         and (False, start, j) not in used)
             spans.append(f"{start + 1}-{i + 1} ({cell_name(start, first)}: "
                          f"{str(grid.get(start, first))[:40]!r})")
             start = None
@@ -309,8 +315,12 @@ def _block(g, hi, hj, unit, sizes, path, raw, fmt, layout, qc):
     """The samples of one block: header at (hi, hj), sizes below it."""
     n, m = g.shape
     first, last = sizes[0][0], sizes[-1][0]
-    cols = [j for j in range(hj + 1, m)
-            if not _empty(g.get(hi, j)) or any(not _empty(g.get(r, j)) for r, _, _ in sizes)]
+    cols = []
+    for j in range(hj + 1, m):
+        if _size_label(g.get(hi, j)):
+            break  # the next block, side by side
+        if not _empty(g.get(hi, j)) or any(not _empty(g.get(r, j)) for r, _, _ in sizes):
+            cols.append(j)
     # per-sample property rows above the header and below the sizes
     props = []
     r = hi - 1
@@ -342,7 +352,7 @@ def _block(g, hi, hj, unit, sizes, path, raw, fmt, layout, qc):
         rec.provenance["block"] = {"size_label_cell": g.name(hi, hj),
                                    "orientation": "rows" if g.transposed else "columns",
                                    "samples_in_block": len(recs), "index_in_block": k}
-    return recs, rows
+    return recs, rows, cols
 
 
 def _sheet_hint(g, hi):
@@ -439,6 +449,10 @@ def _prop(g, r, hj, j, unit, path, meta_raw, meta_cells, lab):
         key = _key(lab_text)
         if key in ("sample", "lab"):
             key = f"sheet_{key}"
+        try:
+            parse_name(key, ("dry_mass", "wob"), where=f"{where}: row {lab_text!r}")
+        except UnitError as exc:
+            raise FormatError(path, str(exc)) from None
         x = _number(v) if not isinstance(v, str) else None
         val = v if x is None else x
         if "%" in str(g.formats.get((r, j), "")) and x is not None:
@@ -550,7 +564,14 @@ def _passing_record(g, j, sizes, vals, meta_raw, path, raw, fmt, prov, qc):
         "percent passing as read; pan row added (passing 0); " + (
             "retained_g derived from the dry mass" if derived else
             "no dry mass: retained masses cannot be derived, the record keeps percent passing"))
-    return assemble_sieve(df, meta_raw, path, raw, fmt, prov, qc)
+    rec = assemble_sieve(df, meta_raw, path, raw, fmt, prov, qc)
+    have = [k for k, x in enumerate(vals) if x is not None]
+    gaps = [g.name(sizes[k][0], j) for k in range(have[0], have[-1] + 1) if vals[k] is None]
+    if qc and gaps:
+        rec.flag("sieve_value_missing", "warning",
+                 f"no percent passing in {', '.join(gaps)} between reported sieves: the curve "
+                 "bridges the gap (interpolation across it)", "passing_pct", len(gaps))
+    return rec
 
 
 def _retained_record(sizes, vals, vunit, meta_raw, path, raw, fmt, prov, qc):

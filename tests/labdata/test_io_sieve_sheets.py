@@ -223,3 +223,24 @@ def test_out_of_range_percent_is_an_error_flag(tmp_path):
     rec = read_sieve_workbook(_bad(tmp_path, df, "oor.xlsx"))[1]
     assert any(f.code == "passing_out_of_range" and f.severity == "error" for f in rec.qc)
     assert not rec.ok
+
+
+def test_two_blocks_side_by_side_and_a_gap(tmp_path):
+    rows = [["Sieve [mm]", "S1 [%]", None, "Sieve [mm]", "T1 [%]"]]
+    rows += [[s, a, None, s, b] for s, a, b in zip(SIZES_MM, S1, S2)]
+    rows[4][1] = None  # S1 at 0.5 mm not reported: a gap inside the curve
+    recs = read_sieve_workbook(_book(tmp_path / "two.xlsx", rows))
+    assert [r.name for r in recs] == ["S1", "T1"]
+    assert recs[1].provenance["block"]["size_label_cell"] == "D1"
+    gap = next(f for f in recs[0].qc if f.code == "sieve_value_missing")
+    assert gap.severity == "warning" and "B5" in gap.message
+    assert 500.0 not in recs[0].data["aperture_um"].tolist()
+    assert recs[0].provenance["unread_rows"] == []
+
+
+def test_a_dry_mass_row_without_a_unit_names_the_cell(tmp_path):
+    df = _wide()
+    df.iloc[10, 0] = "Dry mass"
+    with pytest.raises(FormatError, match=r"bad\.xlsx: sheet 'gradation', cell B11: row "
+                                          r"'Dry mass'.*no unit suffix"):
+        read_sieve_workbook(_bad(tmp_path, df))
