@@ -79,7 +79,7 @@ _SIZE_WORDS = re.compile(r"sieve|aperture|opening|mesh|size|diam|grain|particle|
 _UNIT_TOKEN = re.compile(r"[\[\(]\s*([^\[\]\(\)]+?)\s*[\]\)]\s*$|(?:^|[\s_])"
                          r"(mm|um|µm|μm|cm|m|in|g|kg|mg|%|pct|percent)\s*$", re.IGNORECASE)
 _PAN = re.compile(r"^\s*(pan|bottom|rest|fines|receiver|<.*|boden|schale)\s*$", re.IGNORECASE)
-_MISSING_TEXT = re.compile(r"^\s*(-+|—|–|n/?a|nan|none|null|x)\s*$", re.IGNORECASE)
+_MISSING_TEXT = re.compile(r"^\s*(-+|—|–|n/?a|nan|none|null)\s*$", re.IGNORECASE)
 _D_LABEL = re.compile(r"^\s*d\s*_?\s*(\d+(?:\.\d+)?)\s*(?:[\[\(]\s*([^\]\)]+?)\s*[\]\)])?\s*$",
                       re.IGNORECASE)
 _CU = re.compile(r"^\s*(c\s*_?\s*u|uniformity(\s+coefficient)?|coefficient of uniformity)"
@@ -314,7 +314,7 @@ def _size_rows(g, i, j, unit):
 def _block(g, hi, hj, unit, sizes, path, raw, fmt, layout, qc):
     """The samples of one block: header at (hi, hj), sizes below it."""
     n, m = g.shape
-    first, last = sizes[0][0], sizes[-1][0]
+    last = sizes[-1][0]
     cols = []
     for j in range(hj + 1, m):
         if _size_label(g.get(hi, j)):
@@ -497,7 +497,8 @@ def _value_kind(g, hi, j, head, vunit, vals, sizes, meta_raw, layout, hint, path
         raise FormatError(path, f"{where}: sample header {head!r} has unit {vunit!r} "
                           f"({dim}); expected percent passing (%) or a retained mass (g, kg)")
     if layout != "auto":
-        return layout, f"{layout}: layout={layout!r} given by the caller"
+        return layout, f"{layout}: layout={layout!r} given by the caller" + (
+            " (no unit in the header: masses taken in g)" if layout == "retained" else "")
     if hint is not None:
         return hint[0], f"{hint[0]}: named by the title cell {hint[1]} (no unit in header " \
                         f"{g.name(hi, j)})"

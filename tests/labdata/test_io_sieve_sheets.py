@@ -8,6 +8,7 @@ import pytest
 from labdata.analysis.cuttings import characteristic_sizes, percent_passing, sieve_table
 from labdata.errors import FormatError
 from labdata.io import read_sieve, read_sieve_workbook, write_sieve
+from labdata.io.ods import read_sieve_ods
 from labdata.io.sieve_sheets import cell_name
 
 SIZES_MM = [4.0, 2.0, 1.0, 0.5, 0.25, 0.125, 0.063]
@@ -53,6 +54,9 @@ def test_percent_passing_sheet_round_trips(tmp_path, suffix):
     p = _write(_wide(), tmp_path / f"lab{suffix}")
     recs = read_sieve_workbook(p)
     assert [r.name for r in recs] == ["S1", "S2"]
+    first = (read_sieve_ods if suffix == ".ods" else read_sieve)(p)
+    pd.testing.assert_frame_equal(first.data, recs[0].data)
+    assert any(f.code == "sieve_more_samples" for f in first.qc)
     for rec, curve, dry in zip(recs, (S1, S2), (250.0, 120.0)):
         d = rec.data
         assert rec.provenance["format"] == suffix[1:]
@@ -244,3 +248,17 @@ def test_a_dry_mass_row_without_a_unit_names_the_cell(tmp_path):
     with pytest.raises(FormatError, match=r"bad\.xlsx: sheet 'gradation', cell B11: row "
                                           r"'Dry mass'.*no unit suffix"):
         read_sieve_workbook(_bad(tmp_path, df))
+
+
+def test_cli_refuses_an_ambiguous_sheet_and_takes_layout(tmp_path, capsys):
+    from reports.cli import main
+    df = _wide(units=(None, None), dry=None, extra_rows=False)
+    df.iloc[0, 0] = "Project X"
+    p = _bad(tmp_path, df, "amb.xlsx")
+    assert main(["sieve", str(p)]) != 0
+    err = capsys.readouterr().err
+    assert "amb.xlsx: sheet 'gradation', cell B3: cannot tell" in err
+    assert "Traceback" not in err
+    assert main(["sieve", str(p), "--layout", "passing"]) == 0
+    out = capsys.readouterr().out
+    assert "D-values of 2 sample(s): linear interpolation" in out
