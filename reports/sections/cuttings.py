@@ -44,9 +44,15 @@ def build(ctx) -> Section:
         return s
     table["source"] = [ctx.rel(p) for p in table["source"]]
     ctx.results["sieve_table"] = table
-    s.text(f"{len(psds)} samples: percent passing on the sieved mass, D10-D90 by log-linear "
-           "interpolation, Cu and Cc, and Rosin-Rammler, GGS and log-normal laws fitted by "
-           f"multinomial maximum likelihood ({conf:.0%} intervals; best by AIC).")
+    methods = {"log": "log-linear interpolation (against log10 size)",
+               "linear": "linear interpolation (against size, as soil-lab sheets do)"}
+    used = [m for m in ("log", "linear") if (table["interpolation"] == m).any()]
+    how = " or ".join(f"{methods[m]} for {int((table['interpolation'] == m).sum())}"
+                      for m in used)
+    s.text(f"{len(psds)} samples: percent passing on the sieved mass, D10-D90 by {how}, "
+           "Cu and Cc, and Rosin-Rammler, GGS and log-normal laws fitted by "
+           f"multinomial maximum likelihood ({conf:.0%} intervals; best by AIC; no fit "
+           "where a curve rises toward a finer sieve).")
     s.table("sieve_samples", table, "One row per sample (all fit parameters in the CSV)",
             html_columns=_SHOWN)
     passing = pd.concat([p.table.assign(sample=p.name, source=ctx.rel(p.source))
@@ -58,9 +64,9 @@ def build(ctx) -> Section:
         s.text("No setting has 3 samples at 2 or more WOBs: the D50 trend is not estimated.",
                "note")
     fits = []
-    for p in psds:
-        f, best = fit_all(p, conf)
-        fits.append(f[best])
+    for p, best in zip(psds, table["best_model"]):
+        # sieve_table fitted no law to a non-monotonic curve (best_model ""): none drawn
+        fits.append(fit_all(p, conf)[0][best] if best else None)
     s.figure("sieve_passing", dfig.psd_figure(psds, fits),
              "Percent passing vs size, with the best-fitting law of each sample")
     return s
