@@ -16,6 +16,7 @@ from dataclasses import dataclass
 __all__ = [
     "Quantity", "QUANTITIES", "canonical_column", "ACTUATOR_COLUMNS", "DRILLOFF_COLUMNS",
     "SIEVE_COLUMNS", "ACTUATOR_REQUIRED", "DRILLOFF_REQUIRED", "SIEVE_REQUIRED",
+    "DRILLOFF_REQUIRED_DEPTH_INDEXED", "NONNEGATIVE",
     "ACTUATOR_META", "DRILLOFF_META", "SIEVE_META", "AE_SIDECAR", "ALL_COLUMNS", "KINDS",
     "PAN_APERTURE_UM", "ASTM_D6913_SIEVES_UM",
 ]
@@ -72,6 +73,18 @@ QUANTITIES: dict[str, Quantity] = {q.name: q for q in [
     _q("ucs", "pressure", "MPa", "rock unconfined compressive strength"),
     _q("mse", "pressure", "MPa", "mechanical specific energy"),
     _q("doc", "length", "mm", "depth of cut per revolution"),
+    # field (MWD / surface) drilling logs
+    _q("ecd", "density", "g_cm3", "equivalent circulating density"),
+    _q("downhole_speed", "rotational_speed", "rpm", "downhole (collar) rotary speed, MWD"),
+    _q("turbine_speed", "rotational_speed", "rpm", "MWD turbine speed (follows the flow)"),
+    _q("stick_slip", "rotational_speed", "rpm",
+       "stick-slip indicator: peak-to-peak downhole rotary speed"),
+    _q("shock_risk", "index", "idx", "shock risk level (vendor index)"),
+    _q("shock_level", "index", "idx", "shock level (vendor index)"),
+    _q("shock_peak", "acceleration", "gn", "peak shock acceleration"),
+    _q("gamma_ray", "gamma_ray", "gAPI", "natural gamma ray"),
+    _q("annulus_temperature", "temperature", "C", "annulus temperature downhole"),
+    _q("pump_rate", "frequency", "spm", "mud-pump stroke rate"),
     # sieve
     _q("aperture", "length", "um", "sieve aperture"),
     _q("retained", "mass", "g", "mass retained on the sieve"),
@@ -103,6 +116,11 @@ ACTUATOR_REQUIRED = ("time_s", "displacement_mm", "force_kN")
 DRILLOFF_COLUMNS = ("time_s", "depth_mm", "wob_kN", "rpm", "torque_Nm", "vibration_mm",
                     "bhp_psi", "flow_gpm", "rop_m_per_h", "spp_psi")
 DRILLOFF_REQUIRED = ("time_s", "depth_mm", "wob_kN")
+# A depth-indexed field log (LAS indexed by DEPT) has no clock: time is optional there.
+DRILLOFF_REQUIRED_DEPTH_INDEXED = ("depth_mm", "wob_kN")
+# Drilling-mechanics quantities that cannot be negative: a negative logged value is a
+# sensor offset or an invalid sample (a field log's -24 kkgf WOB) and is masked.
+NONNEGATIVE = frozenset({"wob", "torque", "rpm", "rop", "flow", "spp", "ecd"})
 SIEVE_COLUMNS = ("aperture_um", "retained_g")
 SIEVE_REQUIRED = SIEVE_COLUMNS
 

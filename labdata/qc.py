@@ -13,6 +13,12 @@ rate_jitter            tables    std of the time step / median step above `JITTE
 spikes                 drilloff  isolated outliers (depth, WOB, torque) above `SPIKE_MAX_FRACTION`
 wob_drift              drilloff  WOB trend within a held step above `WOB_DRIFT_MAX` x level
 negative_wob           drilloff  WOB below -`NEGATIVE_WOB_FRACTION` x its 99th percentile
+rpm_vs_rated           drilloff  median rotating rpm off ``rated_rpm`` by > `RATED_RPM_TOL`
+clipping (wob_kN)      drilloff  WOB flat at its maximum for > `WOB_CLIP_MIN_FRACTION` of the
+                                 record: the load cell saturated over a held step
+las_header_line        drilloff  (LAS reader) a malformed header line, skipped
+masked_values          drilloff  (LAS reader) negative / sentinel values masked as NaN
+depth_indexed          drilloff  (info, LAS reader) a depth-indexed log without time
 motion_not_checked     actuator  (info) record too short for the motion checks
 sieve_no_dry_mass      sieve     (info) no dry mass: the balance cannot be checked
 dropout                tables    time gaps above `GAP_FACTOR` x the median step; runs of
@@ -56,7 +62,8 @@ __all__ = ["check", "require_ok", "check_table_time", "check_missing", "check_cl
            "measured_frequency", "measured_amplitude", "JITTER_MAX", "GAP_FACTOR", "DRIFT_MAX",
            "AMPLITUDE_TOL", "FREQUENCY_TOL", "SIEVE_MASS_TOL_PCT", "AE_RANGE_V",
            "AE_EXPECTED_RATE_HZ", "ZERO_RUN_MIN", "WOB_DRIFT_MAX", "NEGATIVE_WOB_FRACTION",
-           "wob_steps", "check_wob_drift", "check_spikes", "SPIKE_SIGMA", "SPIKE_MAX_FRACTION"]
+           "wob_steps", "check_wob_drift", "check_wob_clipping", "check_rated_rpm",
+           "RATED_RPM_TOL", "WOB_CLIP_MIN_FRACTION", "check_spikes", "SPIKE_SIGMA", "SPIKE_MAX_FRACTION"]
 
 JITTER_MAX = 0.01          # std(dt) / median(dt); a DAQ clock is far better than 1 %
 GAP_FACTOR = 1.5           # a step this many times the median is a lost sample
@@ -71,6 +78,10 @@ WOB_DRIFT_MAX = 0.04      # change of the WOB over a held step / its level
 SPIKE_SIGMA = 8.0          # robust sigmas off the running median that make a spike
 SPIKE_MAX_FRACTION = 0.003  # spikes above this fraction of the samples are flagged
 NEGATIVE_WOB_FRACTION = 0.05  # of the 99th percentile of |WOB|
+# |median measured rpm / rated_rpm - 1| above this is flagged; the lab's motor sags by
+# up to 20 % at the top load, a wrong rated speed (300 vs 590 rpm) is ~100 % off
+RATED_RPM_TOL = 0.25
+WOB_CLIP_MIN_FRACTION = 0.01  # a run at the WOB maximum this long (of the record) clips
 AE_RANGE_V = 5.0           # +-5 V = the 10 V peak-to-peak input range
 AE_CLIP_FRACTION = 0.98    # |v| >= 98 % of the range counts as clipped
 AE_EXPECTED_RATE_HZ = 10e6
@@ -203,13 +214,18 @@ def _crest_plateau(x, fs, f):
     return 1.0 + 2.0 * math.sqrt(2 * q / amp) / (w / fs)
 
 
-def check_clipping(x: np.ndarray, channel: str, fs=None, f=None) -> list[QCFlag]:
+def check_clipping(x: np.ndarray, channel: str, fs=None, f=None, sides=("max", "min"),
+                   min_runs=2, min_length=None) -> list[QCFlag]:
     """Flat-topping: runs at the channel's extreme value longer than a clean crest.
 
     A sine sampled with quantisation step ``q`` stays at its top level for about
     ``1 + 2 sqrt(2 q / A) fs / (2 pi f)`` samples; a clipped one stays there much longer,
-    cycle after cycle. Flags when at least two runs at the max (or min) are longer than
-    ``max(3, 2 x`` that plateau``)``.
+    cycle after cycle. The channel must be live (at least 10 samples off the extreme,
+    not all equal). Flags when at least ``min_runs`` runs at the max (or min, per
+    ``sides``) are longer than ``max(3, 2 x`` that plateau, ``min_length)`` samples.
+    A held load (a drill-off step) that saturates the load cell is one long run at the
+    sensor's limit: ``sides=("max",), min_runs=1`` and a ``min_length`` of a fraction
+    of the record.
     """
     x = np.asarray(x, dtype=float)
     fin = x[np.isfinite(x)]
@@ -219,13 +235,18 @@ def check_clipping(x: np.ndarray, channel: str, fs=None, f=None) -> list[QCFlag]
     span = hi - lo
     if span <= 0:
         return []
-    limit = max(3.0, 2.0 * _crest_plateau(fin, fs, f))
+    limit = max(3.0, 2.0 * _crest_plateau(fin, fs, f), float(min_length or 0))
     out = []
     for side, v in (("max", hi), ("min", lo)):
+        if side not in sides:
+            continue
         at = np.abs(x - v) <= 1e-9 * span
+        rest = x[~at & np.isfinite(x)]
+        if len(rest) < 10 or np.ptp(rest) == 0:
+            continue  # a flat channel, not a live one that hits a limit
         _, lengths = _runs(at)
         long = lengths[lengths > limit]
-        if len(long) >= 2:
+        if len(long) >= min_runs:
             frac = float(lengths[lengths > limit].sum()) / len(fin)
             out.append(QCFlag("clipping", "warning",
                               f"flat top at the {side} value {v:.6g}: {len(long)} run(s) of "
@@ -456,9 +477,51 @@ def check_wob_drift(t, w) -> list[QCFlag]:
     return out
 
 
+def check_wob_clipping(w) -> list[QCFlag]:
+    """A WOB channel saturated at the load cell's limit: `check_clipping` on the top
+    side, one run at the maximum longer than `WOB_CLIP_MIN_FRACTION` of the record
+    (at least 10 samples) is enough, since a held step that saturates is one flat run."""
+    w = np.asarray(w, dtype=float)
+    n = int(np.isfinite(w).sum())
+    return check_clipping(w, "wob_kN", sides=("max",), min_runs=1,
+                          min_length=max(10.0, WOB_CLIP_MIN_FRACTION * n))
+
+
+def check_rated_rpm(rpm, rated_rpm) -> list[QCFlag]:
+    """Measured rotary speed against the metadata's ``rated_rpm``.
+
+    The median over the rotating samples (rpm above 5 % of the rated speed) is
+    compared with ``rated_rpm``; a relative difference above `RATED_RPM_TOL` is a
+    warning (the normalised ROP, ROP x rated / measured, rests on ``rated_rpm``).
+    The virtual lab's rpm sags by at most 20 % at the top WOB (``rpm_sag``), inside the
+    limit.
+    """
+    if rated_rpm is None or isinstance(rated_rpm, (bool, str)):
+        return []
+    rated = float(rated_rpm)
+    x = np.asarray(rpm, dtype=float)
+    if not rated > 0:
+        return []
+    turning = x[np.isfinite(x) & (x > 0.05 * rated)]
+    if len(turning) < 10:
+        return []
+    med = float(np.median(turning))
+    rel = med / rated - 1.0
+    if abs(rel) <= RATED_RPM_TOL:
+        return []
+    return [QCFlag("rpm_vs_rated", "warning",
+                   f"measured rotary speed {med:.4g} rpm (median of {len(turning)} rotating "
+                   f"samples) vs rated_rpm {rated:.4g} rpm ({100 * rel:+.3g} %, limit "
+                   f"{100 * RATED_RPM_TOL:g} %): wrong rated_rpm or another gear; the "
+                   f"normalised ROP uses rated_rpm", "rpm", med)]
+
+
 def check_drilloff(record) -> list[QCFlag]:
-    """Time base, missing values, WOB drift within steps, negative WOB and clipping of the
-    vibration channel."""
+    """Time base, missing values, WOB drift within steps, negative WOB, clipping of the
+    vibration and WOB channels, measured against rated rpm.
+
+    A depth-indexed log (no ``time_s``: an MWD field log) gets the checks that do
+    not need a clock."""
     df = record.data
     # rig loggers sample by event as well as by clock: irregular steps are information
     out = check_table_time(df, severity_jitter="info") + check_missing(df)
@@ -468,6 +531,10 @@ def check_drilloff(record) -> list[QCFlag]:
         if c in df:
             out += check_spikes(df[c].to_numpy(float), c)
     if "wob_kN" in df:
+        out += check_wob_clipping(df["wob_kN"].to_numpy(float))
+    if "rpm" in df:
+        out += check_rated_rpm(df["rpm"].to_numpy(float), record.meta.get("rated_rpm"))
+    if "wob_kN" in df and "time_s" in df:
         out += check_wob_drift(df["time_s"].to_numpy(float), df["wob_kN"].to_numpy(float))
     if "wob_kN" in df and np.isfinite(df["wob_kN"]).any():
         w = df["wob_kN"].to_numpy(float)

@@ -19,7 +19,7 @@ import numpy as np
 from .errors import UnitError
 
 __all__ = [
-    "Unit", "UNITS", "G0", "get_unit", "resolve_unit", "convert", "factor",
+    "Unit", "UNITS", "ALIASES", "ALIASES_BY_DIMENSION", "G0", "get_unit", "resolve_unit", "convert", "factor",
     "split_name", "units_of",
 ]
 
@@ -65,6 +65,7 @@ _ALL = [
     _u("N", "force", 1.0, "newton"), _u("kN", "force", 1e3, "kilonewton"),
     _u("MN", "force", 1e6, "meganewton"), _u("lbf", "force", _LBF, "pound-force"),
     _u("klbf", "force", 1e3 * _LBF, "kilo-pound-force"),
+    _u("kip", "force", 1e3 * _LBF, "kip (1000 pound-force)"),
     _u("kgf", "force", G0, "kilogram-force"), _u("kkgf", "force", 1e3 * G0, "tonne-force"),
     _u("tf", "force", 1e3 * G0, "tonne-force"),
     # pressure / stress [Pa]
@@ -72,6 +73,7 @@ _ALL = [
     _u("MPa", "pressure", 1e6, "megapascal"), _u("GPa", "pressure", 1e9, "gigapascal"),
     _u("bar", "pressure", 1e5, "bar"), _u("psi", "pressure", _PSI, "pound per square inch"),
     _u("ksi", "pressure", 1e3 * _PSI, "kilo-psi"),
+    _u("kgf_cm2", "pressure", G0 * 1e4, "kilogram-force per square centimetre"),
     # velocity [m/s]
     _u("m_s", "velocity", 1.0, "metre per second"),
     _u("mm_s", "velocity", 1e-3, "millimetre per second"),
@@ -98,9 +100,12 @@ _ALL = [
     # volume flow [m^3/s]
     _u("m3_s", "flow_rate", 1.0, "cubic metre per second"),
     _u("gpm", "flow_rate", _USGAL / 60.0, "US gallon per minute"),
+    _u("bbl_min", "flow_rate", 42 * _USGAL / 60.0, "US oil barrel per minute"),
+    _u("m3_h", "flow_rate", 1 / 3600.0, "cubic metre per hour"),
     _u("lpm", "flow_rate", 1e-3 / 60.0, "litre per minute"),
     _u("l_min", "flow_rate", 1e-3 / 60.0, "litre per minute"),
     # frequency [Hz]
+    _u("spm", "frequency", 1 / 60.0, "stroke per minute"),
     _u("Hz", "frequency", 1.0, "hertz"), _u("kHz", "frequency", 1e3, "kilohertz"),
     _u("MHz", "frequency", 1e6, "megahertz"),
     # electric potential [V]
@@ -108,6 +113,7 @@ _ALL = [
     _u("uV", "voltage", 1e-6, "microvolt"),
     # stiffness [N/m], damping [N s/m]
     _u("N_m", "stiffness", 1.0, "newton per metre"),
+    _u("kN_m", "stiffness", 1e3, "kilonewton per metre"),
     _u("kN_mm", "stiffness", 1e6, "kilonewton per millimetre"),
     _u("N_mm", "stiffness", 1e3, "newton per millimetre"),
     _u("lbf_in", "stiffness", _LBF / _IN, "pound-force per inch"),
@@ -121,11 +127,22 @@ _ALL = [
     # density [kg/m^3]
     _u("kg_m3", "density", 1.0, "kilogram per cubic metre"),
     _u("g_cm3", "density", 1e3, "gram per cubic centimetre"),
+    # specific gravity as the drilling trade writes it: g/cm^3 (water = 1)
+    _u("sg", "density", 1e3, "specific gravity (g/cm^3)"),
+    _u("ppg", "density", 0.45359237 / _USGAL, "pound per US gallon"),
+    # acceleration [m/s^2]; "gn" is the standard acceleration of gravity (a shock in g)
+    _u("m_s2", "acceleration", 1.0, "metre per second squared"),
+    _u("gn", "acceleration", G0, "standard gravity (g)"),
+    # gamma ray [API unit]; a dimensionless index or level (LAS unit '----')
+    _u("gAPI", "gamma_ray", 1.0, "API gamma-ray unit"),
+    _u("idx", "index", 1.0, "dimensionless index or level"),
     # temperature [K]
     _u("K", "temperature", 1.0, "kelvin"),
     _u("C", "temperature", 1.0, "degree Celsius", offset=273.15),
     _u("degC", "temperature", 1.0, "degree Celsius", offset=273.15),
     _u("F", "temperature", 5.0 / 9.0, "degree Fahrenheit", offset=273.15 - 32.0 * 5.0 / 9.0),
+    _u("degF", "temperature", 5.0 / 9.0, "degree Fahrenheit",
+       offset=273.15 - 32.0 * 5.0 / 9.0),
     # dimensionless
     _u("pct", "fraction", 0.01, "percent"), _u("percent", "fraction", 0.01, "percent"),
     _u("frac", "fraction", 1.0, "fraction"),
@@ -134,6 +151,50 @@ _ALL = [
 ]
 
 UNITS: dict[str, Unit] = {u.symbol: u for u in _ALL}
+
+# Other spellings of the units above (matched in lower case): US and field names, LAS
+# and vendor spellings, slash and dot forms. A spelling is only ever an alias of a unit
+# of the table, never a unit of its own, so every factor lives in ``_ALL``.
+ALIASES: dict[str, str] = {
+    # force
+    "kips": "kip", "klbs": "klbf", "1000 lbf": "klbf", "1000 kgf": "kkgf", "tonf": "tf",
+    # torque
+    "ft_lb": "ftlb", "ft_lbf": "ftlb", "lbf_ft": "ftlb", "lb_ft": "ftlb", "ft.lbf": "ftlb",
+    "ft-lbf": "ftlb", "ft.lb": "ftlb", "ft-lb": "ftlb", "lbf.ft": "ftlb", "lbf-ft": "ftlb",
+    "in_lb": "inlb", "in_lbf": "inlb", "in.lbf": "inlb", "in-lbf": "inlb",
+    "kft_lb": "kftlb", "kft_lbf": "kftlb", "kft.lbf": "kftlb", "kft.lb": "kftlb",
+    "kft-lbf": "kftlb", "kft-lb": "kftlb", "kftlbf": "kftlb",
+    "n.m": "Nm", "n-m": "Nm", "kn.m": "kNm", "kn-m": "kNm", "kmn": "kNm",  # KMN: SLB's kN.m
+    # velocity (ROP)
+    "m/h": "m_per_h", "m/hr": "m_per_h", "m_hr": "m_per_h", "m_per_hr": "m_per_h",
+    "ft/h": "ft_per_h", "ft/hr": "ft_per_h", "ft_hr": "ft_per_h", "ft_per_hr": "ft_per_h",
+    "mm/min": "mm_per_min", "mm/s": "mm_s", "m/s": "m_s", "in/s": "in_s",
+    # flow rate
+    "gal_per_min": "gpm", "gal_min": "gpm", "gal/min": "gpm", "galus/min": "gpm",
+    "usgpm": "gpm", "l_per_min": "lpm", "l/min": "lpm", "m3/s": "m3_s", "m3/h": "m3_h",
+    "bbl/min": "bbl_min", "bpm": "bbl_min",
+    # rotational speed
+    "rev/min": "rpm", "r/min": "rpm", "c/min": "rpm", "rad/s": "rad_s",
+    # time, length
+    "sec": "s", "hr": "h", "feet": "ft", "inch": "in", "meter": "m", "metre": "m",
+    # temperature
+    "deg c": "degC", "degc": "degC", "deg f": "degF", "degf": "degF", "°c": "degC",
+    "°f": "degF",
+    # density
+    "g/c3": "g_cm3", "g/cm3": "g_cm3", "g/cc": "g_cm3", "kg/m3": "kg_m3", "lbm/gal": "ppg",
+    "lb/gal": "ppg",
+    # pressure
+    "kgf/cm2": "kgf_cm2",
+}
+# Spellings that mean different units for different quantities: for a torque ``N_m`` is
+# N*m (elsewhere N/m, a stiffness), for a length ``F`` is feet (LAS), for an acceleration
+# ``g`` is gravities (elsewhere grams), and '----' marks a dimensionless index.
+ALIASES_BY_DIMENSION: dict[tuple[str, str], str] = {
+    ("torque", "n_m"): "Nm", ("torque", "kn_m"): "kNm", ("length", "f"): "ft",
+    ("acceleration", "g"): "gn", ("index", "----"): "idx", ("index", "-"): "idx",
+    ("index", "unitless"): "idx", ("index", "none"): "idx",
+    ("frequency", "----"): "spm",
+}
 
 # A mass unit on a force quantity (wob_kg) is read as the matching force unit.
 _MASS_AS_FORCE = {"kg": "kgf", "lb": "lbf", "klb": "klbf", "t": "tf", "g": None, "mg": None}
@@ -171,6 +232,11 @@ def resolve_unit(symbol: str, dimension: str | None = None, where: str = "") -> 
     """
     prefix = f"{where}: " if where else ""
     u = UNITS.get(symbol)
+    if u is not None and (dimension is None or u.dimension == dimension):
+        return u
+    a = _alias(symbol, dimension)
+    if a is not None:
+        return a
     if u is not None and dimension is not None and u.dimension != dimension:
         if dimension == "force" and u.dimension == "mass" and _MASS_AS_FORCE.get(symbol):
             return UNITS[_MASS_AS_FORCE[symbol]]
@@ -185,6 +251,22 @@ def resolve_unit(symbol: str, dimension: str | None = None, where: str = "") -> 
         allowed = f" (one of {', '.join(units_of(dimension))})" if dimension else ""
         raise UnitError(f"{prefix}unknown unit {symbol!r}{allowed}")
     return u
+
+
+def _alias(symbol: str, dimension: str | None) -> Unit | None:
+    """The unit an alias spelling stands for (`ALIASES`, `ALIASES_BY_DIMENSION`)."""
+    low = symbol.strip().lower()
+    if dimension is not None and (dimension, low) in ALIASES_BY_DIMENSION:
+        return UNITS[ALIASES_BY_DIMENSION[(dimension, low)]]
+    target = ALIASES.get(low)
+    if target is None:
+        return None
+    u = UNITS[target]
+    if dimension is None or u.dimension == dimension:
+        return u
+    if dimension == "force" and _MASS_AS_FORCE.get(target):
+        return UNITS[_MASS_AS_FORCE[target]]
+    return None
 
 
 def _ci_match(symbol: str, dimension: str | None) -> Unit | None:

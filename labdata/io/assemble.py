@@ -22,7 +22,8 @@ from ..nomenclature import (ACTUATOR_COLUMNS, ACTUATOR_REQUIRED, DRILLOFF_COLUMN
 from ..records import ActuatorRecord, AEHits, DrillOffLog, SieveResult
 from ..units import convert
 from .metavalues import as_number
-from .naming import KIND_META, KIND_QUANTITIES, canonical_meta_key, parse_name
+from .naming import (KIND_META, KIND_QUANTITIES, canonical_meta_key, parse_meta_key,
+                     parse_name)
 
 __all__ = ["LOADER_VERSION", "RECORD_TYPES", "UnitFormatError", "read_source", "sha256_hex",
            "canonical_frame", "canonical_meta", "build_record", "RATE_TOLERANCE"]
@@ -140,7 +141,7 @@ def canonical_meta(raw: dict, kind: str, path: str, lines=None) -> tuple[dict, d
             u = None
         else:
             try:
-                q, u = parse_name(k, strict, where=where)
+                q, u = parse_meta_key(k, value, strict, where=where)
             except UnitError as exc:
                 raise UnitFormatError(path, str(exc), line=lines.get(key)) from None
         if q is None:
@@ -195,12 +196,14 @@ def _check_rate(df, meta, path):
 
 
 def build_record(kind, df, meta_raw, path, fmt, raw: bytes, *, line_of=None, meta_lines=None,
-                 header_line=None, extra_provenance=None, meta_defaults=None, qc=True):
+                 header_line=None, extra_provenance=None, meta_defaults=None, qc=True,
+                 required=None):
     """Typed record of ``kind`` from a raw table and raw metadata (see module doc).
 
     ``meta_defaults`` are canonical values the format itself carries (an LVM
     ``Delta_X``); they fill keys the metadata does not give and are listed in
-    ``provenance["from_format"]``.
+    ``provenance["from_format"]``. ``required`` replaces the kind's required columns
+    (a depth-indexed drill-off log: `DRILLOFF_REQUIRED_DEPTH_INDEXED`).
     """
     meta, keymap = canonical_meta(meta_raw, kind, path, meta_lines)
     from_format = []
@@ -212,7 +215,8 @@ def build_record(kind, df, meta_raw, path, fmt, raw: bytes, *, line_of=None, met
         raise FormatError(path, "no data rows", line=None if header_line is None
                           else header_line + 1)
     frame, colinfo = canonical_frame(df, kind, path, line_of, header_line)
-    missing = [c for c in REQUIRED.get(kind, ()) if c not in frame.columns]
+    missing = [c for c in (REQUIRED.get(kind, ()) if required is None else required)
+               if c not in frame.columns]
     if missing:
         raise FormatError(path, f"missing required column(s) {', '.join(missing)} (found: "
                           f"{', '.join(map(str, df.columns))}); any unit of the right "

@@ -1,28 +1,56 @@
-"""LAS 2.0 drill-off logs (lasio).
+"""LAS 2.0 drill-off logs (lasio), from the lab's loggers and as they come from rigs.
 
-Curves are mapped by their mnemonic (a ``:1`` duplicate suffix is ignored) to bitrock
-quantities, each with its LAS unit (``KLBF``, ``KN.M``, ``M/HR``, ``FT`` ... see
-`LAS_UNITS`):
+Curves are mapped by their mnemonic (a ``:1`` duplicate suffix is ignored, case does
+not matter) to bitrock quantities (`MNEMONICS`), each with its LAS unit read through the
+one unit table, `labdata.units` (``KLBF``, ``KN.M``, SLB's ``KMN`` = kN.m, ``KKGF``,
+``M/HR``, ``LPM``, ``BAR``, ``G/C3``, ``FT`` ...):
 
-=================  ===========  ====================================
-quantity           column       mnemonics, in order of preference
-=================  ===========  ====================================
-time               time_s       TIME, ETIM
-depth (bit depth)  depth_mm     DBTM, DMEA, DEPT, DEPTH
-weight on bit      wob_kN       WOB, WOBA, SWOB
-rotary speed       rpm          RPM, RPMA, SRPM
-torque             torque_Nm    TQA, STOR, TORQUE, TQ
-rate of penetr.    rop_m_per_h  ROP, ROPA
-standpipe press.   spp_psi      SPPA, SPP
-flow in            flow_gpm     MFIA, FLOW
-axial vibration    vibration_mm VIB
-bottom-hole press. bhp_psi      BHP
-=================  ===========  ====================================
+====================  =====================  ===========================================
+quantity              column                 mnemonics, in order of preference
+====================  =====================  ===========================================
+time                  time_s                 TIME, ETIM
+depth (bit depth)     depth_mm               DBTM, DMEA, DEPT, DEPTH
+weight on bit         wob_kN                 WOB, WOBA, SWOB
+rotary speed          rpm                    RPM, RPMA, SRPM
+torque                torque_Nm              TQA, STOR, TORQUE, TQ
+rate of penetration   rop_m_per_h            ROP, ROPA, ROP5
+standpipe pressure    spp_psi                SPPA, SPP
+flow in               flow_gpm               MFIA, FLOW, TFLO
+axial vibration       vibration_mm           VIB
+bottom-hole pressure  bhp_psi                BHP, APRS_ARC, APRS, DHAP (annulus, MWD)
+ECD                   ecd_g_cm3              ECD, ECD_ARC
+downhole rpm          downhole_speed_rpm     CRPM_RT, CRPM (MWD collar rpm)
+turbine rpm           turbine_speed_rpm      TRPM_RT, TRPM
+stick-slip            stick_slip_rpm         STICK_RT, STICK (peak-to-peak rpm)
+shock risk / level    shock_risk_idx,        SHKRSK_RT, SHKRSK / SHK2_RT
+                      shock_level_idx
+peak shock            shock_peak_gn          SHKPK_RT (unit G: gravities)
+gamma ray             gamma_ray_gAPI         GR, ARC_GR_RT, GRMA_ECO_RT, ARC_GR_UNC_RT
+annulus temperature   annulus_temperature_C  ATMP, DHAT
+pump stroke rate      pump_rate_spm          SPM1
+====================  =====================  ===========================================
 
 A second curve of a quantity already mapped (a DMEA next to DBTM) and every other curve
 is kept as an extra column ``<mnemonic>_<unit>`` (converted when its mnemonic is a
-bitrock quantity). Time- and depth-indexed logs are both read; time is required, so a
-depth-indexed log needs a TIME or ETIM curve -- bitrock never derives time from depth.
+bitrock quantity); ``provenance["las_mnemonics"]`` gives each column's original
+mnemonic. A log with a TIME or ETIM curve is time-based; a log indexed by depth
+without one (an MWD field log) is a valid drill-off record without ``time_s``
+(``provenance["index"] = "depth_mm"``, QC info ``depth_indexed``): bitrock never
+derives time from depth.
+
+Rig files are read as they come:
+
+* a malformed line in ~Version, ~Well or ~Parameter (``2281.M 2281.5804 : STOP INDEX``,
+  whose mnemonic is a number; no ``.`` or no ``:``) is skipped with a QC warning
+  ``las_header_line`` naming the line, when the data section is intact; in ~Curve it is
+  an error (the columns could no longer be matched to the curves);
+* the NULL value and the sentinels `SENTINELS` (-999.25 ...) are missing values (NaN);
+* in a depth-indexed log, whose rows are all drilled on bottom, a negative value of a
+  quantity that cannot be negative there (`NONNEGATIVE`: WOB, torque, rpm, ROP, flow,
+  SPP, ECD; a -24 kkgf SWOB is a hook-load offset, not a pull on the bit) is masked
+  (NaN), never averaged in, and counted in a QC warning ``masked_values``; the raw
+  values and rows are kept in ``provenance["masked"]``. A time log keeps its negative
+  values: off bottom a zero load reads +- noise (QC ``negative_wob`` flags an offset).
 
 Metadata are the ``~Parameter`` items plus the non-standard ``~Well`` items, keyed
 ``<mnemonic>_<unit>`` in lower case (``BIT_DIAMETER.mm 35`` -> ``bit_diameter_mm``); the
@@ -40,14 +68,16 @@ import numpy as np
 import pandas as pd
 
 from ..errors import FormatError, InputError, UnitError
-from ..nomenclature import QUANTITIES
-from ..units import resolve_unit
+from ..nomenclature import DRILLOFF_REQUIRED_DEPTH_INDEXED, NONNEGATIVE, QUANTITIES
+from ..records import QCFlag
+from ..units import ALIASES, resolve_unit
 from .assemble import UnitFormatError, build_record, read_source, text_of
 from .metavalues import format_value, parse_value
 from .naming import check_units_map, parse_name
 from .textformat import out_frame, out_meta
 
-__all__ = ["read_las", "write_las", "is_las", "MNEMONICS", "LAS_UNITS", "WRITE_MNEMONICS"]
+__all__ = ["read_las", "write_las", "is_las", "MNEMONICS", "LAS_UNITS", "WRITE_MNEMONICS",
+           "SENTINELS", "MNEMONIC_UNITS"]
 
 MNEMONICS = {
     "time": ("TIME", "ETIM"),
@@ -55,29 +85,35 @@ MNEMONICS = {
     "wob": ("WOB", "WOBA", "SWOB"),
     "rpm": ("RPM", "RPMA", "SRPM"),
     "torque": ("TQA", "STOR", "TORQUE", "TQ"),
-    "rop": ("ROP", "ROPA"),
+    "rop": ("ROP", "ROPA", "ROP5"),
     "spp": ("SPPA", "SPP"),
-    "flow": ("MFIA", "FLOW"),
+    "flow": ("MFIA", "FLOW", "TFLO"),
     "vibration": ("VIB",),
-    "bhp": ("BHP",),
+    "bhp": ("BHP", "APRS_ARC", "APRS", "DHAP"),
+    "ecd": ("ECD", "ECD_ARC"),
+    "downhole_speed": ("CRPM_RT", "CRPM"),
+    "turbine_speed": ("TRPM_RT", "TRPM"),
+    "stick_slip": ("STICK_RT", "STICK"),
+    "shock_risk": ("SHKRSK_RT", "SHKRSK"),
+    "shock_level": ("SHK2_RT",),
+    "shock_peak": ("SHKPK_RT",),
+    "gamma_ray": ("GR", "ARC_GR_RT", "GRMA_ECO_RT", "ARC_GR_UNC_RT"),
+    "annulus_temperature": ("ATMP", "DHAT"),
+    "pump_rate": ("SPM1",),
 }
 WRITE_MNEMONICS = {q: m[0] for q, m in MNEMONICS.items()}
 _MNEMONIC_TO_Q = {m: q for q, ms in MNEMONICS.items() for m in ms}
+# Curves whose mnemonic names the unit that the vendor leaves blank ('----').
+MNEMONIC_UNITS = {"SPM1": "spm", "SPM2": "spm", "SPM3": "spm"}
+# Missing-value codes of field logs, masked whatever the file's NULL says.
+SENTINELS = (-999.25, -999.0, -9999.0, -99999.0)
 
-# LAS unit spellings (lower case) -> bitrock unit symbols; anything else is tried as is.
-LAS_UNITS = {
-    "m/h": "m_per_h", "m/hr": "m_per_h", "ft/h": "ft_per_h", "ft/hr": "ft_per_h",
-    "mm/min": "mm_per_min", "mm/s": "mm_s", "m/s": "m_s", "in/s": "in_s",
-    "n.m": "Nm", "n-m": "Nm", "nm": "Nm", "kn.m": "kNm", "kn-m": "kNm", "knm": "kNm",
-    "ft.lbf": "ftlb", "ft-lbf": "ftlb", "ft.lb": "ftlb", "lbf.ft": "ftlb", "ft-lb": "ftlb",
-    "kft.lbf": "kftlb", "kft.lb": "kftlb", "kft-lbf": "kftlb", "klbf": "klbf", "klb": "klbf",
-    "1000 lbf": "klbf", "l/min": "lpm", "gal/min": "gpm", "galus/min": "gpm", "usgpm": "gpm",
-    "m3/s": "m3_s", "sec": "s", "hr": "h", "f": "ft", "feet": "ft", "deg c": "degC",
-    "degc": "degC", "degf": "F", "rev/min": "rpm", "c/min": "rpm", "tonf": "tf",
-}
+# LAS unit spellings are aliases of the one unit table (kept under this name for callers).
+LAS_UNITS = ALIASES
 _STANDARD_WELL = {"STRT", "STOP", "STEP", "NULL", "COMP", "WELL", "FLD", "LOC", "PROV", "CNTY",
                   "STAT", "CTRY", "SRVC", "DATE", "UWI", "API", "LIC"}
 _DUP = re.compile(r":\d+\Z")
+_NUMBER = re.compile(r"[+-]?(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?\Z")
 
 
 def is_las(raw: bytes) -> bool:
@@ -89,11 +125,61 @@ def _unit_symbol(text, dimension, where, path, channel):
     t = (text or "").strip()
     if not t:
         return None
-    mapped = LAS_UNITS.get(t.lower(), t)
     try:
-        return resolve_unit(mapped, dimension, where=where).symbol
+        return resolve_unit(t, dimension, where=where).symbol
     except UnitError as exc:
         raise UnitFormatError(path, str(exc), channel=channel) from None
+
+
+def _header_problems(text, path):
+    """Malformed header lines: ``(line number, line, reason)`` of the ~V, ~W and ~P lines
+    to skip; a malformed ~Curve line is a FormatError."""
+    out, section = [], None
+    for i, line in enumerate(text.splitlines(), start=1):
+        s = line.strip()
+        if not s or s.startswith("#"):
+            continue
+        if s.startswith("~"):
+            section = s[1:2].upper()
+            if section == "A":
+                break
+            continue
+        if section not in ("V", "W", "P", "C"):
+            continue
+        reason = None
+        if "." not in s:
+            reason = "no '.' after the mnemonic"
+        else:
+            mn = s.split(".", 1)[0].strip()
+            if not mn:
+                reason = "no mnemonic before the '.'"
+            elif _NUMBER.match(mn):
+                reason = f"the mnemonic {mn!r} is a number"
+            elif ":" not in s and section != "V":
+                reason = "no ':' before the description"
+        if reason is None:
+            continue
+        if section == "C":
+            raise FormatError(path, f"malformed ~Curve line {s!r} ({reason}): the data "
+                              f"columns cannot be matched to the curves", line=i)
+        out.append((i, s, reason))
+    return out
+
+
+def _mask(raw, q, null):
+    """``raw`` with sentinels and impossible negatives as NaN, and what was masked."""
+    x = np.array(raw, dtype=float)
+    info = {"null": int(np.isnan(x).sum())}
+    sent = np.isin(x, [v for v in SENTINELS if v != null])
+    neg = (x < 0) & ~sent if q in NONNEGATIVE else np.zeros(x.size, bool)
+    for key, m in (("sentinel", sent), ("negative", neg)):
+        if m.any():
+            rows = np.flatnonzero(m)
+            info[key] = int(m.sum())
+            info[f"{key}_rows"] = rows.tolist()
+            info[f"{key}_raw"] = x[rows].tolist()
+    x[sent | neg] = np.nan
+    return x, info
 
 
 def read_las(source, qc: bool = True):
@@ -102,8 +188,9 @@ def read_las(source, qc: bool = True):
     Raises
     ------
     FormatError
-        Not a LAS file, unparsable sections, short data rows, no time curve,
-        a required curve missing, unknown units.
+        Not a LAS file, unparsable sections, a malformed ~Curve line, short data
+        rows, neither a time curve nor a depth index, a required curve missing,
+        unknown units.
     """
     import lasio
     raw, path = read_source(source)
@@ -111,12 +198,20 @@ def read_las(source, qc: bool = True):
     if not text.lstrip().upper().startswith("~V"):
         raise FormatError(path, "not a LAS file (no ~Version section first)", line=1)
     _check_rows(text, path)
+    skipped = _header_problems(text, path)
+    if skipped:  # blank them out (as comments, so that line numbers stay) for lasio
+        lines = text.splitlines()
+        for i, _, _ in skipped:
+            lines[i - 1] = "#"
+        text = "\n".join(lines) + "\n"
     try:
         las = lasio.read(io.StringIO(text), ignore_header_errors=False)
     except Exception as exc:  # lasio raises many types for a malformed file
         raise FormatError(path, f"unreadable LAS file: {type(exc).__name__}: {exc}") from None
     if not las.curves:
         raise FormatError(path, "LAS file has no ~Curve section")
+    null = las.well["NULL"].value if "NULL" in las.well else None
+    null = float(null) if isinstance(null, (int, float, np.number)) else None
     present = [_DUP.sub("", c.mnemonic.strip().upper()) for c in las.curves]
     chosen = {}  # quantity -> index of the curve of the most preferred mnemonic
     for q, mns in MNEMONICS.items():
@@ -124,14 +219,17 @@ def read_las(source, qc: bool = True):
             if mn in present:
                 chosen[q] = present.index(mn)
                 break
-    cols, taken = {}, {}
+    cols, taken, names, masked, quantity_of, unit_of = {}, {}, {}, {}, {}, {}
     for ci, curve in enumerate(las.curves):
         mn = present[ci]
         q = _MNEMONIC_TO_Q.get(mn)
         where = f"curve {curve.mnemonic!r} unit"
+        unit_text = curve.unit
+        if (unit_text or "").strip().strip("-") == "" and mn in MNEMONIC_UNITS:
+            unit_text = MNEMONIC_UNITS[mn]
         if q is not None and chosen.get(q) == ci:
             qq = QUANTITIES[q]
-            sym = _unit_symbol(curve.unit, qq.dimension, where, path, curve.mnemonic)
+            sym = _unit_symbol(unit_text, qq.dimension, where, path, curve.mnemonic)
             if sym is None:
                 if q == "rpm":
                     sym = "rpm"
@@ -142,22 +240,36 @@ def read_las(source, qc: bool = True):
             taken[q] = curve.mnemonic
         else:
             try:
-                sym = _unit_symbol(curve.unit, QUANTITIES[q].dimension if q else None,
+                sym = _unit_symbol(unit_text, QUANTITIES[q].dimension if q else None,
                                    where, path, curve.mnemonic)
-            except FormatError:
-                sym = re.sub(r"\W+", "_", curve.unit.strip()) or None
+            except FormatError:  # an unknown unit on an extra curve: kept as written
+                blank = unit_text.strip().strip("-") == "" and unit_text.strip() != ""
+                sym = "idx" if blank else re.sub(r"\W+", "_", unit_text.strip()).strip("_") \
+                    or None
             base = mn.lower()
             name = f"{base}_{sym}" if sym else base
             if name in cols:
                 name = f"{curve.mnemonic.lower().replace(':', '_')}_{sym}" if sym else \
                     curve.mnemonic.lower().replace(":", "_")
-        cols[name] = np.asarray(curve.data, dtype=float) if curve.data.dtype.kind in "fiub" \
-            else curve.data
+        cols[name] = curve.data
+        names[name], unit_of[name] = curve.mnemonic, curve.unit
+        quantity_of[name] = q if chosen.get(q) == ci else None
+    index = las.curves[0].mnemonic
+    required = None
     if "time" not in taken:
-        index = las.curves[0].mnemonic
-        raise FormatError(path, f"time is required: this log is indexed by {index!r} and has "
-                          f"no TIME or ETIM curve (bitrock does not derive time from depth)",
-                          channel=index)
+        if taken.get("depth") != index:
+            raise FormatError(path, f"time is required: this log is indexed by {index!r} and "
+                              f"has no TIME or ETIM curve (bitrock does not derive time from "
+                              f"depth)", channel=index)
+        required = DRILLOFF_REQUIRED_DEPTH_INDEXED
+    for name, values in cols.items():
+        if values.dtype.kind in "fiub":
+            # only the rows of a depth-indexed log are all on bottom, where a negative
+            # WOB or torque is impossible; a time log's zero load off bottom reads +-noise
+            q = quantity_of[name] if required is not None else None
+            cols[name], info = _mask(values, q, null)
+            if len(info) > 1:
+                masked[names[name]] = dict(info, unit=unit_of[name])
     df = pd.DataFrame(cols)
     meta = {}
     for item in las.well:
@@ -175,14 +287,65 @@ def read_las(source, qc: bool = True):
     prov = {"las_well": {i.mnemonic: str(i.value) for i in las.well
                          if i.mnemonic.upper() in _STANDARD_WELL},
             "las_curves": {c.mnemonic: c.unit for c in las.curves},
-            "las_index": las.curves[0].mnemonic}
-    return build_record("drilloff", df, meta, path, "las", raw, extra_provenance=prov, qc=qc)
+            "las_index": index}
+    if required is not None:
+        prov["index"] = "depth_mm"
+    if skipped:
+        prov["las_skipped_lines"] = [{"line": i, "text": t, "reason": r}
+                                     for i, t, r in skipped]
+    if masked:
+        prov["masked"] = masked
+    rec = build_record("drilloff", df, meta, path, "las", raw, extra_provenance=prov, qc=qc,
+                       required=required)
+    colmap = rec.provenance["column_map"]
+    rec.provenance["las_mnemonics"] = {colmap.get(n, n): mn for n, mn in names.items()}
+    if qc:
+        rec.qc[:0] = _loader_flags(rec, skipped, masked, names, required is not None)
+    return rec
+
+
+def _loader_flags(rec, skipped, masked, names, depth_indexed):
+    """QC flags for what the reader found in the file itself."""
+    out = []
+    for i, text, reason in skipped:
+        out.append(QCFlag("las_header_line", "warning",
+                          f"line {i}: malformed header line {text!r} ({reason}): skipped; "
+                          f"the data section is intact", None, float(i)))
+    by_mn = {mn: rec.provenance["column_map"].get(n, n) for n, mn in names.items()}
+    for mn, info in masked.items():
+        parts = []
+        if info.get("negative"):
+            parts.append(f"{info['negative']} negative value(s) (min "
+                         f"{min(info['negative_raw']):.6g} {info['unit']}; impossible for "
+                         f"this quantity: a sensor offset)")
+        if info.get("sentinel"):
+            parts.append(f"{info['sentinel']} sentinel value(s) "
+                         f"({', '.join(sorted({f'{v:g}' for v in info['sentinel_raw']}))})")
+        if not parts:
+            continue
+        k = info.get("negative", 0) + info.get("sentinel", 0)
+        out.append(QCFlag("masked_values", "warning",
+                          f"curve {mn}: {' and '.join(parts)} masked as missing (NaN), not "
+                          f"averaged in (the curve also has {info['null']} NULL value(s))", by_mn[mn],
+                          float(k)))
+    if depth_indexed:
+        d = rec.data["depth_mm"].to_numpy(float)
+        step = float(np.nanmedian(np.diff(d))) if len(d) > 1 else float("nan")
+        out.append(QCFlag("depth_indexed", "info",
+                          f"depth-indexed log ({rec.provenance['las_index']}, step "
+                          f"{step:.6g} mm) with no time curve: time is optional here; clock "
+                          f"checks and WOB-step detection do not apply (bitrock drilloff "
+                          f"reports depth intervals)", "depth_mm", step))
+    return out
 
 
 def _key(item):
     mn = item.mnemonic.strip().lower()
     unit = (item.unit or "").strip()
-    return f"{mn}_{LAS_UNITS.get(unit.lower(), unit)}" if unit else mn
+    if not unit:
+        return mn
+    a = ALIASES.get(unit.lower())
+    return f"{mn}_{a or unit}"
 
 
 def _value(v):
@@ -195,13 +358,13 @@ def _value(v):
 
 def _check_rows(text, path):
     """A short row in ~A (a truncated file) is an error, not a shifted table."""
-    m = re.search(r"^~A.*$", text, re.M | re.I)
+    m = re.search(r"^[ \t]*~A.*$", text, re.M | re.I)
     if not m:
         raise FormatError(path, "no ~ASCII data section (truncated file?)")
-    c = re.search(r"^~C.*$", text, re.M | re.I)
+    c = re.search(r"^[ \t]*~C.*$", text, re.M | re.I)
     if not c:
         return
-    nxt = re.search(r"^~", text[c.end():], re.M)
+    nxt = re.search(r"^[ \t]*~", text[c.end():], re.M)
     block = text[c.end():c.end() + nxt.start()] if nxt else text[c.end():]
     ncurves = sum(1 for ln in block.splitlines() if ln.strip() and not ln.lstrip().startswith("#"))
     wrap = re.search(r"^\s*WRAP\s*\.\s*(\S+)", text, re.M | re.I)

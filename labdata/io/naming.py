@@ -11,15 +11,19 @@ drill-off log ...) are strict: a name that starts with one of them but whose suf
 not a unit of the right dimension (``force_lbs``, ``wob_mm``, bare ``depth``) is refused,
 because guessing its unit would give a silently wrong number. Any other name
 (``strain_gauge``, ``note``, ``load_cell_temp_C``) is an extra column, kept as read.
+A metadata key is an extra key too when its value is text and its suffix is not a unit
+(``preload_note: preload is the band tension``, `parse_meta_key`).
 """
 from __future__ import annotations
+
+import re
 
 from ..errors import UnitError
 from ..nomenclature import ACTUATOR_META, DRILLOFF_META, QUANTITIES, SIEVE_META, Quantity
 from ..units import Unit, get_unit, resolve_unit, units_of
 
 __all__ = ["CHANNEL_ALIASES", "channel_quantity", "KIND_QUANTITIES", "KIND_META", "parse_name",
-           "canonical_meta_key",
+           "parse_meta_key", "canonical_meta_key",
            "output_column", "output_meta_key", "check_units_map"]
 
 # The quantities that make up each kind's canonical columns: strict names.
@@ -48,7 +52,6 @@ CHANNEL_ALIASES = {
 def channel_quantity(name: str) -> str:
     """Quantity name of a plain channel name (``"Load Cell"`` -> ``"force"``); other
     names are lower-cased with non-word runs as ``_``."""
-    import re
     base = re.sub(r"\W+", "_", name.strip().lower()).strip("_")
     return CHANNEL_ALIASES.get(base, base)
 
@@ -91,6 +94,30 @@ def parse_name(name: str, strict=(), where: str = "") -> tuple[Quantity | None, 
                 # a longer extra name such as "mass_flow_x": keep looking, else extra
                 continue
     return None, None
+
+
+_LEADING_NUMBER = re.compile(r"\s*[+-]?(?:\d|\.\d|nan\b|inf)", re.IGNORECASE)
+
+
+def parse_meta_key(key: str, value, strict=(), where: str = ""):
+    """`parse_name` for a metadata key, given its value.
+
+    A key whose value is text and whose suffix is not a unit (``preload_note: preload
+    is the band tension``) is an extra key: ``(None, None)``, kept as text. A number,
+    or text that starts with one (``preload_lbs: 12``, ``preload_lbs: 12 lb``), under
+    a strict quantity's key with a bad unit is still refused: its unit is unknown.
+
+    Raises
+    ------
+    UnitError
+        As `parse_name`, for a value that is not plain text.
+    """
+    try:
+        return parse_name(key, strict, where=where)
+    except UnitError:
+        if isinstance(value, str) and value.strip() and not _LEADING_NUMBER.match(value):
+            return None, None
+        raise
 
 
 def canonical_meta_key(q: Quantity, kind: str) -> str:

@@ -47,14 +47,15 @@ def test_mixed_folder(mixed):
     camp = load_campaign(mixed)
     idx = camp.index
     assert list(idx.columns) == list(INDEX_COLUMNS)
-    assert len(camp) == len(idx) == 9
+    # a depth-indexed LAS log without time is a drill-off record (an MWD field log)
+    assert len(camp) == len(idx) == 10
     assert sorted(idx["kind"]) == ["actuator", "actuator", "actuator", "ae", "drilloff",
-                                   "drilloff", "sieve", "sieve", "sieve"]
+                                   "drilloff", "drilloff", "sieve", "sieve", "sieve"]
     failed = {Path(p).name: msg for p, msg in camp.failures}
-    assert set(failed) == {"actuator_truncated.csv", "garbage.csv", "drilloff_depth_notime.las"}
+    assert set(failed) == {"actuator_truncated.csv", "garbage.csv"}
     assert "line 410" in failed["actuator_truncated.csv"]
     assert "binary data" in failed["garbage.csv"]
-    assert "time is required" in failed["drilloff_depth_notime.las"]
+    assert idx.set_index("file").loc["drilloff_depth_notime.las", "rows"] == 8
     skipped = {Path(p).name for p in camp.skipped}
     assert skipped == {"manifest.json", "run-03.mseed.json", "notes.md"}
     row = idx.set_index("file").loc["sieve_mass_loss.csv"]

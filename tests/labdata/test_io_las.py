@@ -30,7 +30,9 @@ def test_time_indexed_log_mnemonics_and_units():
     assert d["spp_psi"].iloc[0] == 1500.0 and d["flow_gpm"].iloc[0] == 250.0
     assert d["rpm"].iloc[3] == 123.0
     # an unmapped curve is kept with its unit; the LAS NULL is NaN, not -999.25
-    assert np.isnan(d["gr_GAPI"].iloc[4]) and d["gr_GAPI"].iloc[0] == 80.0
+    assert np.isnan(d["gamma_ray_gAPI"].iloc[4]) and d["gamma_ray_gAPI"].iloc[0] == 80.0
+    assert rec.provenance["las_mnemonics"]["gamma_ray_gAPI"] == "GR"
+    assert rec.provenance["las_mnemonics"]["wob_kN"] == "WOB"
     # ~Parameter metadata converted (1.378 in = 35.0012 mm); non-standard ~Well items kept
     assert rec.meta["bit_diameter_mm"] == pytest.approx(1.378 * 25.4, rel=1e-15)
     assert rec.meta["cutters"] == 2 and rec.meta["compliance"] == "medium"
@@ -48,10 +50,28 @@ def test_depth_indexed_log_with_etim():
     assert list(d.columns[:3]) == ["time_s", "depth_mm", "wob_kN"]
 
 
-def test_depth_indexed_log_without_time_is_refused():
-    with pytest.raises(FormatError, match=r"channel 'DEPT': time is required: this log is "
-                                          r"indexed by 'DEPT' and has no TIME or ETIM curve"):
-        read_drilloff(DATA / "drilloff_depth_notime.las")
+def test_depth_indexed_log_without_time_is_a_drilloff_record():
+    """An MWD field log is indexed by depth and has no clock: time is optional there,
+    and the record says so (provenance and an info QC flag)."""
+    rec = read_drilloff(DATA / "drilloff_depth_notime.las")
+    d = rec.data
+    assert "time_s" not in d
+    np.testing.assert_allclose(d["depth_mm"], (1000 + np.arange(8) * 0.1) * 1000, rtol=1e-12)
+    np.testing.assert_allclose(d["wob_kN"], 80 + np.arange(8.0))
+    assert rec.provenance["index"] == "depth_mm" and rec.provenance["las_index"] == "DEPT"
+    flag = next(f for f in rec.qc if f.code == "depth_indexed")
+    assert flag.severity == "info" and "time is optional" in flag.message
+    assert flag.value == pytest.approx(100.0)  # 0.1 m step in mm
+
+
+def test_log_indexed_by_neither_time_nor_depth_is_refused(tmp_path):
+    p = tmp_path / "idx.las"
+    text = (DATA / "drilloff_depth_notime.las").read_text()
+    p.write_text(text.replace(" DEPT .M : depth", " IDX .M : sample index\n DEPT .M : depth")
+                 .replace("\n1000.", "\n7 1000."))
+    with pytest.raises(FormatError, match=r"channel 'IDX': time is required: this log is "
+                                          r"indexed by 'IDX' and has no TIME or ETIM curve"):
+        read_drilloff(p)
 
 
 def test_truncated_las_names_line():
@@ -105,3 +125,100 @@ def test_mnemonic_preference(tmp_path):
     rec = read_drilloff(p, qc=False)
     assert rec.data["depth_mm"].iloc[0] == pytest.approx(100 * FT * 1000, rel=1e-15)
     assert rec.data["dmea_m"].iloc[0] == 12.5
+
+
+RIG_LAS = """~Version Information
+ VERS.             2.0 : CWLS log ASCII standard - Version 2.0
+ WRAP.             NO  : One line per depth step
+ ~Well Information Block
+ STRT  .M           1000.0000  :START INDEX
+   1000.M           1000.4572 : STOP INDEX
+ STEP  .M              0.1524  :STEP
+ NULL  .              -999.25  :NULL VALUE
+   WELL.            15/9-X : WELL
+ STOP  .M      1000.4572     :STOP Depth
+ ~Curve Information Block
+ DEPT        .M                 :Bit Depth
+ ROP5        .M/HR              : 5ft ROP
+ SWOB        .KKGF              : Surface Weight on Bit
+ TQA         .KMN               : SRF STOR
+ RPM         .RPM               : SRF SRPM
+ TFLO        .LPM               : Total Pump Flow
+ SPPA        .BAR               : SRF PUMPRS
+ ATMP        .DEGC              : Annular Temperature
+ ~A    DEPT  ROP5  SWOB  TQA  RPM  TFLO  SPPA  ATMP
+ 1000.0000  -999.25  -23.5  16.0  60.0  3000.0  70.0  -999.25
+ 1000.1524  10.0  5.0  -2.5  61.0  3100.0  71.0  40.0
+ 1000.3048  12.0  6.0  8.0  -999.25  3100.0  72.0  -5.0
+ 1000.4572  14.0  7.0  9.0  62.0  3200.0  73.0  41.0
+"""
+
+
+def _rig(tmp_path, text=RIG_LAS):
+    p = tmp_path / "rig.las"
+    p.write_bytes(text.replace("\n", "\r\n").encode())  # rigs write CRLF
+    return p
+
+
+def test_rig_log_as_it_comes(tmp_path):
+    """Indented section markers, CRLF, a malformed STOP line, vendor units, NULLs and
+    negative WOB / torque, as in the Volve MWD logs."""
+    rec = read_drilloff(_rig(tmp_path))
+    d = rec.data
+    assert len(d) == 4 and "time_s" not in d
+    # the malformed line is reported with its line number and skipped
+    bad = [f for f in rec.qc if f.code == "las_header_line"]
+    assert len(bad) == 1 and bad[0].severity == "warning" and bad[0].value == 6.0
+    assert "'1000.M           1000.4572 : STOP INDEX'" in bad[0].message
+    assert "the mnemonic '1000' is a number" in bad[0].message
+    assert rec.provenance["las_well"]["STOP"] == "1000.4572"
+    # vendor units by hand: 1 kkgf = 9.80665 kN, 1 KMN = 1 kN.m = 1000 N.m,
+    # 1 L/min = 1/3.785411784 US gal/min, 1 bar = 1e5 / 6894.757293168 psi
+    assert d["wob_kN"].iloc[1] == pytest.approx(5.0 * 9.80665, rel=1e-14)
+    assert d["torque_Nm"].iloc[0] == pytest.approx(16.0e3, rel=1e-14)
+    assert d["flow_gpm"].iloc[0] == pytest.approx(3000.0 / 3.785411784, rel=1e-12)
+    assert d["spp_psi"].iloc[0] == pytest.approx(70.0e5 / 6894.757293168, rel=1e-12)
+    assert d["rop_m_per_h"].iloc[1] == 10.0 and d["annulus_temperature_C"].iloc[1] == 40.0
+    # NULL -> NaN; negative WOB and torque masked and counted; a negative temperature is a
+    # temperature, kept
+    assert np.isnan(d["rop_m_per_h"].iloc[0]) and np.isnan(d["rpm"].iloc[2])
+    assert np.isnan(d["wob_kN"].iloc[0]) and np.isnan(d["torque_Nm"].iloc[1])
+    assert d["annulus_temperature_C"].iloc[2] == -5.0
+    masked = {f.channel: f for f in rec.qc if f.code == "masked_values"}
+    assert set(masked) == {"wob_kN", "torque_Nm"}
+    assert masked["wob_kN"].value == 1.0 and "min -23.5 KKGF" in masked["wob_kN"].message
+    m = rec.provenance["masked"]["SWOB"]
+    assert m["negative_rows"] == [0] and m["negative_raw"] == [-23.5]
+    assert rec.provenance["las_mnemonics"] == {
+        "depth_mm": "DEPT", "rop_m_per_h": "ROP5", "wob_kN": "SWOB", "torque_Nm": "TQA",
+        "rpm": "RPM", "flow_gpm": "TFLO", "spp_psi": "SPPA", "annulus_temperature_C": "ATMP"}
+    assert rec.meta["well"] == "15/9-X"
+
+
+def test_sentinel_masked_whatever_the_null(tmp_path):
+    text = RIG_LAS.replace("-999.25  :NULL VALUE", "-9999  :NULL VALUE")
+    rec = read_drilloff(_rig(tmp_path, text), qc=True)
+    assert np.isnan(rec.data["rop_m_per_h"].iloc[0])
+    assert np.isnan(rec.data["annulus_temperature_C"].iloc[0])
+    f = next(f for f in rec.qc if f.code == "masked_values" and f.channel == "rop_m_per_h")
+    assert "1 sentinel value(s) (-999.25)" in f.message
+
+
+def test_malformed_curve_line_is_an_error(tmp_path):
+    text = RIG_LAS.replace(" TFLO        .LPM", " 3100        .LPM")
+    with pytest.raises(FormatError, match=r"rig\.las, line 17: malformed ~Curve line "
+                                          r"'3100        \.LPM.*the mnemonic '3100' is a number"):
+        read_drilloff(_rig(tmp_path, text))
+
+
+def test_vendor_spellings_of_the_unit_table(tmp_path):
+    text = RIG_LAS.replace(".KKGF", ".KLB").replace(".KMN", ".KFT.LBF").replace(
+        ".LPM", ".GAL/MIN").replace(".BAR", ".KPA").replace(".M/HR", ".FT/H").replace(
+        ".DEGC", ".DEGF")
+    d = read_drilloff(_rig(tmp_path, text)).data
+    assert d["wob_kN"].iloc[1] == pytest.approx(5.0 * 4.4482216152605, rel=1e-14)
+    assert d["torque_Nm"].iloc[0] == pytest.approx(16.0e3 * 0.3048 * 4.4482216152605, rel=1e-14)
+    assert d["flow_gpm"].iloc[0] == 3000.0
+    assert d["spp_psi"].iloc[0] == pytest.approx(70.0e3 / 6894.757293168, rel=1e-12)
+    assert d["rop_m_per_h"].iloc[1] == pytest.approx(10.0 * 0.3048, rel=1e-14)
+    assert d["annulus_temperature_C"].iloc[1] == pytest.approx((40.0 - 32) / 1.8, rel=1e-12)
