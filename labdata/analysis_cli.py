@@ -38,10 +38,22 @@ Columns / JSON fields of each step (units in the names):
                             null when the spectrum has no line 10x above its median)
   rop_logged_m_per_h        mean of the logger's own ROP channel, if any (a cross-check)
   bit_diameter_mm
+Logs without WOB steps (a depth-indexed MWD field log with no time column, or a
+time log whose load never holds) get one row per depth interval (--interval-m,
+default 10 m) instead, and the output says why:
+  interval, depth_top_m, depth_base_m, n_rows
+  wob_kN, rpm, torque_Nm    means of the valid rows (each row one depth step)
+  rop_m_per_h               drilled length / drilling time (harmonic mean of rows)
+  flow_gpm, spp_psi         means
+  mse_MPa, n_mse            mean of the rows' Teale MSE (needs --bit-diameter-mm
+                            when the log has no bit_diameter_mm); mse_torque says
+                            which torque (default surface for a rig log)
+  n_<q>, n_masked_<q>       valid rows, rows the loader masked (negative/sentinel)
 JSON: {"steps": [...], "founder": {compliance: {founder_kN, ci_kN, slope_below,
 slope_above, p_value, detected}}, "vibration_window": [{compliance, n_steps,
 peak_wob_kN, peak_amplitude_mm, mean_freq_Hz, window_low_kN, window_high_kN}],
-"failures": [{path, message}]}.
+"intervals": [{source, reason, note, interval_m, bit_diameter_mm, torque_location,
+rows: [...]}], "failures": [{path, message}]}.
 """
 
 SIEVE_EPILOG = """\
@@ -99,31 +111,57 @@ def _may_be(path, kind):
 
 
 def drilloff_report(paths, *, rated_rpm=None, bit_diameter_mm=None, mu=None,
-                    torque_location=None, confidence=0.95):
+                    torque_location=None, confidence=0.95, interval_m=None):
     """Analyse every drill-off log in ``paths``.
 
-    Returns ``(steps, founder, failures, vibration_window)``: the step table of all
-    logs, founder points per setting (with at least 5 distinct WOBs), the
-    ``(path, message)`` of logs that failed, `labdata.analysis.vibration.vibration_window`.
+    A log with WOB steps gets the step analysis; a log without them (a depth-indexed
+    field log, or a time log whose load never holds) gets the depth-interval table of
+    `labdata.analysis.drilloff.analyse_depth_intervals` (``interval_m`` [m], default
+    `DEFAULT_INTERVAL_M`), with the reason.
+
+    Returns ``(steps, founder, failures, vibration_window, intervals)``: the step table
+    of all stepped logs, founder points per setting (with at least 5 distinct WOBs), the
+    ``(path, message)`` of logs that failed,
+    `labdata.analysis.vibration.vibration_window`, and the list of
+    `labdata.analysis.drilloff.IntervalResult` of the logs without steps.
     """
-    from .analysis.drilloff import analyse_drilloff, drilloff_curves, founder_point
+    from .analysis.drilloff import (DEFAULT_INTERVAL_M, STEP_TABLE_COLUMNS, NoStepsError,
+                                    analyse_depth_intervals, analyse_drilloff,
+                                    drilloff_curves, founder_point)
     records, failures = collect_records(paths, "drilloff")
     explicit = {str(Path(p)) for p in paths if not Path(p).is_dir()}
-    results = []
+    results, intervals = [], []
     for rec in records:
         try:
-            results.append(analyse_drilloff(
-                rec, rated_rpm=rated_rpm, bit_diameter_mm=bit_diameter_mm, mu=mu,
-                torque_location=torque_location, confidence=confidence))
+            reason = None
+            if "time_s" not in rec.data:
+                reason = (f"depth-indexed log ({rec.provenance.get('las_index', 'depth')}) "
+                          "with no time column: WOB steps and ROP fits need a clock")
+            else:
+                try:
+                    results.append(analyse_drilloff(
+                        rec, rated_rpm=rated_rpm, bit_diameter_mm=bit_diameter_mm, mu=mu,
+                        torque_location=torque_location, confidence=confidence))
+                except NoStepsError as exc:
+                    if "depth_mm" not in rec.data:
+                        raise
+                    reason = f"no constant-WOB steps ({exc})"
+            if reason is not None:
+                intervals.append(analyse_depth_intervals(
+                    rec, interval_m=DEFAULT_INTERVAL_M if interval_m is None else interval_m,
+                    bit_diameter_mm=bit_diameter_mm, torque_location=torque_location,
+                    reason=reason))
         except BitrockError as exc:
             if str(Path(rec.source)) in explicit:
                 raise
             failures.append((rec.source, str(exc)))
-    if not results:
+    if not results and not intervals:
         if failures:
             raise InputError("no drill-off log could be analysed: " + "; ".join(
                 f"{a}: {b}" for a, b in failures[:3]))
         raise InputError(f"no drill-off log found in {', '.join(map(str, paths))}")
+    if not results:
+        return pd.DataFrame(columns=list(STEP_TABLE_COLUMNS)), {}, failures, None, intervals
     curves = drilloff_curves(results)
     founder = {}
     for comp, g in curves.groupby("compliance"):
@@ -137,7 +175,7 @@ def drilloff_report(paths, *, rated_rpm=None, bit_diameter_mm=None, mu=None,
                              "p_value": fr.p_value, "detected": fr.detected}
     from .analysis.vibration import vibration_window
     window = vibration_window(curves) if "vib_amplitude_mm" in curves else None
-    return curves, founder, failures, window
+    return curves, founder, failures, window, intervals
 
 
 def sieve_report(paths, confidence=0.95):
@@ -167,18 +205,39 @@ def _print_table(df, cols):
             index=False, float_format=lambda v: f"{v:.4g}"))
 
 
+def _interval_note(res) -> str:
+    m = res.meta
+    mse = (f"MSE = mean of the rows' Teale MSE ({m['torque_location']} torque, bit "
+           f"{m['bit_diameter_mm']:g} mm)" if m["bit_diameter_mm"] else
+           "no bit diameter in the log: MSE not computed (give --bit-diameter-mm)")
+    return (f"{res.source}: {res.reason}; analysed by {m['interval_m']:g} m depth interval "
+            f"instead of WOB steps. WOB, rpm, torque: means of the valid rows; ROP: drilled "
+            f"length / time (harmonic mean); {mse}; n_masked_*: rows the loader masked "
+            f"(negative or sentinel values), never averaged in.")
+
+
 def _drilloff(args) -> int:
-    steps, founder, failures, window = drilloff_report(
+    steps, founder, failures, window, intervals = drilloff_report(
         args.paths, rated_rpm=args.rated_rpm, bit_diameter_mm=args.bit_diameter_mm, mu=args.mu,
-        torque_location=args.torque_location, confidence=args.confidence)
+        torque_location=args.torque_location, confidence=args.confidence,
+        interval_m=args.interval_m)
     if args.json:
-        print(jsonio.dumps({"steps": steps, "founder": founder, "vibration_window": window,
-                            "failures": [{"path": a, "message": b} for a, b in failures]}))
+        print(jsonio.dumps({
+            "steps": steps, "founder": founder, "vibration_window": window,
+            "intervals": [{"source": r.source, "reason": r.reason, "note": _interval_note(r),
+                           **r.meta, "rows": r.intervals} for r in intervals],
+            "failures": [{"path": a, "message": b} for a, b in failures]}))
         return 0
-    _print_table(steps, ["run", "compliance", "step", "wob_kN", "wob_kgf", "rop_m_per_h",
-                         "rop_ci_low_m_per_h", "rop_ci_high_m_per_h", "rpm",
-                         "rop_norm_m_per_h", "doc_mm", "torque_used_Nm", "mse_MPa",
-                         "mse_torque", "vib_freq_Hz", "vib_amplitude_mm"])
+    if len(steps):
+        _print_table(steps, ["run", "compliance", "step", "wob_kN", "wob_kgf", "rop_m_per_h",
+                             "rop_ci_low_m_per_h", "rop_ci_high_m_per_h", "rpm",
+                             "rop_norm_m_per_h", "doc_mm", "torque_used_Nm", "mse_MPa",
+                             "mse_torque", "vib_freq_Hz", "vib_amplitude_mm"])
+    for res in intervals:
+        print(_interval_note(res))
+        _print_table(res.intervals, ["interval", "depth_top_m", "depth_base_m", "n_rows",
+                                     "wob_kN", "n_masked_wob", "rpm", "torque_Nm",
+                                     "n_masked_torque", "rop_m_per_h", "mse_MPa", "n_mse"])
     for comp, fr in founder.items():
         state = "detected" if fr["detected"] else "not detected"
         print(f"founder point ({comp}): {fr['founder_kN']:.4g} kN "
@@ -210,6 +269,16 @@ def _confidence(text):
     return v
 
 
+def _positive_m(text):
+    try:
+        v = float(text)
+    except ValueError:
+        v = float("nan")
+    if not v > 0 or v == float("inf"):
+        raise argparse.ArgumentTypeError(f"expected a positive depth interval [m], got {text}")
+    return v
+
+
 def register(subparsers) -> None:
     """Add the ``drilloff`` and ``sieve`` sub-commands."""
     p = subparsers.add_parser(
@@ -228,6 +297,8 @@ def register(subparsers) -> None:
                    help="where the torque was measured (default: the log's torque_location, "
                         "else bit)")
     p.add_argument("--confidence", type=_confidence, default=0.95, help="interval level")
+    p.add_argument("--interval-m", type=_positive_m, default=None,
+                   help="depth interval [m] for logs without WOB steps (default 10)")
     p.set_defaults(func=_drilloff)
 
     s = subparsers.add_parser(

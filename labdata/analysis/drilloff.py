@@ -46,10 +46,12 @@ from scipy.ndimage import median_filter
 from ..errors import InputError
 from ..units import G0
 from . import mse as _mse
-from .steps import detect_steps, noise_sigma
+from .steps import NoStepsError, detect_steps, noise_sigma
 from .vibration import dominant_vibration
 
 __all__ = ["RopFit", "DrillOffResult", "fit_rop", "check_depth_monotonic", "analyse_drilloff",
+           "analyse_depth_intervals", "IntervalResult", "INTERVAL_TABLE_COLUMNS",
+           "DEFAULT_INTERVAL_M", "NoStepsError",
            "drilloff_curves", "FounderResult", "founder_point", "STEP_TABLE_COLUMNS",
            "DEFAULT_MU"]
 
@@ -422,6 +424,152 @@ def _off_bottom_torque(t, w, tq, rpm, seg):
     if rpm is not None:
         sel &= np.nan_to_num(rpm) > 0
     return float(np.median(tq[sel])) if sel.sum() >= 5 else None
+
+
+DEFAULT_INTERVAL_M = 10.0  # depth interval of `analyse_depth_intervals` [m]
+_INTERVAL_CHANNELS = (("wob", "wob_kN"), ("rpm", "rpm"), ("torque", "torque_Nm"),
+                      ("rop", "rop_m_per_h"))
+INTERVAL_TABLE_COLUMNS = (
+    "run", "interval", "depth_top_m", "depth_base_m", "n_rows", "wob_kN", "n_wob",
+    "n_masked_wob", "rpm", "n_rpm", "n_masked_rpm", "torque_Nm", "n_torque",
+    "n_masked_torque", "rop_m_per_h", "n_rop", "n_masked_rop", "flow_gpm", "spp_psi",
+    "mse_MPa", "n_mse", "mse_torque", "bit_diameter_mm", "source")
+
+
+@dataclass
+class IntervalResult:
+    """Result of `analyse_depth_intervals`.
+
+    Attributes
+    ----------
+    intervals : pandas.DataFrame
+        One row per depth interval, `INTERVAL_TABLE_COLUMNS` (units in the names).
+    meta : dict
+        Interval length, bit diameter and torque location used.
+    reason : str
+        Why the log was analysed by depth interval (no time column, no WOB steps).
+    source : str
+        The log's source.
+    """
+
+    intervals: pd.DataFrame
+    meta: dict
+    reason: str
+    source: str
+
+
+def _masked_rows(log, column, n):
+    """Boolean mask of the rows the loader masked (negative / sentinel) in ``column``."""
+    out = np.zeros(n, bool)
+    prov = getattr(log, "provenance", None) or {}
+    mn = (prov.get("las_mnemonics") or {}).get(column)
+    info = (prov.get("masked") or {}).get(mn) if mn else None
+    for key in ("negative_rows", "sentinel_rows"):
+        rows = np.asarray((info or {}).get(key, []), dtype=int)
+        out[rows[(rows >= 0) & (rows < n)]] = True
+    return out
+
+
+def analyse_depth_intervals(log, *, interval_m=DEFAULT_INTERVAL_M, bit_diameter_mm=None,
+                            torque_location=None, reason=""):
+    """Drilling parameters and MSE per depth interval of a log without WOB steps.
+
+    Field logs (an MWD log indexed by depth, a rig log drilled at a varying load) have
+    no constant-WOB steps for `analyse_drilloff`; this summarises them by depth.
+
+    Parameters
+    ----------
+    log : DrillOffLog or pandas.DataFrame
+        Canonical columns ``depth_mm, wob_kN`` and optionally ``rpm, torque_Nm,
+        rop_m_per_h, flow_gpm, spp_psi``; metadata ``run, bit_diameter_mm,
+        torque_location``. Rows the loader masked (NaN) are counted, never averaged.
+    interval_m : float
+        Length of the depth intervals, from a multiple of it. [m]
+    bit_diameter_mm : float, optional
+        Bit diameter for the MSE; default ``meta["bit_diameter_mm"]``; without it the
+        MSE is not computed (``mse_torque`` = ``none``). [mm]
+    torque_location : {"bit", "surface"}, optional
+        Where the torque was measured; default ``meta["torque_location"]``, else
+        ``surface`` (a rig's torque channel: string friction included, so the MSE is an
+        upper bound of the bit's).
+    reason : str
+        Why the log is analysed by interval (kept in the result).
+
+    Returns
+    -------
+    IntervalResult
+
+    Raises
+    ------
+    InputError
+        No depth or WOB column, a non-positive interval, no valid depth.
+
+    Notes
+    -----
+    Each row of a depth-indexed log stands for the same drilled length, so WOB, rpm
+    and torque are depth-weighted means of the valid rows; the interval's ROP is
+    drilled length / drilling time, the harmonic mean of the positive row ROPs; the
+    MSE is the depth-weighted mean of the rows' Teale MSE (energy per volume of the
+    interval), over rows where WOB, rpm, torque and a positive ROP are all valid
+    (``n_mse``). ``n_<q>`` counts the valid rows of a channel, ``n_masked_<q>`` the rows
+    the loader masked as negative or sentinel values.
+    """
+    df, meta, source = _frame_and_meta(log)
+    for col in ("depth_mm", "wob_kN"):
+        if col not in df.columns:
+            raise InputError(f"{source}: drill-off log has no {col!r} column "
+                             f"(columns: {', '.join(map(str, df.columns))})")
+    if not (interval_m > 0 and np.isfinite(interval_m)):
+        raise InputError(f"interval_m: expected a positive length [m], got {interval_m!r}")
+    n = len(df)
+    z_m = df["depth_mm"].to_numpy(dtype=float) / 1e3
+    if not np.isfinite(z_m).any():
+        raise InputError(f"{source}: channel 'depth_mm' has no valid value")
+    diam = bit_diameter_mm if bit_diameter_mm is not None else meta.get("bit_diameter_mm")
+    loc = torque_location or meta.get("torque_location") or "surface"
+    if loc not in ("bit", "surface"):
+        raise InputError(f"torque_location: expected 'bit' or 'surface', got {loc!r}")
+    ch = {q: df[c].to_numpy(dtype=float) if c in df else np.full(n, np.nan)
+          for q, c in _INTERVAL_CHANNELS}
+    masked = {q: _masked_rows(log, c, n) for q, c in _INTERVAL_CHANNELS}
+    extra = {c: df[c].to_numpy(dtype=float) if c in df else np.full(n, np.nan)
+             for c in ("flow_gpm", "spp_psi")}
+    row_mse = np.full(n, np.nan)
+    if diam:
+        ok = (np.isfinite(ch["wob"]) & np.isfinite(ch["rpm"]) & np.isfinite(ch["torque"])
+              & (ch["rop"] > 0))
+        if ok.any():
+            row_mse[ok] = _mse.teale_mse(ch["wob"][ok] * 1e3, ch["torque"][ok], ch["rpm"][ok],
+                                         ch["rop"][ok], diam * 1e-3) / 1e6
+    key = np.floor(z_m / interval_m)
+    rows = []
+    for k, b in enumerate(np.unique(key[np.isfinite(key)]), start=1):
+        sel = key == b
+        row = {"run": str(meta.get("run", meta.get("well", ""))), "interval": k,
+               "depth_top_m": float(b * interval_m), "depth_base_m": float((b + 1) * interval_m),
+               "n_rows": int(sel.sum())}
+        for q, c in _INTERVAL_CHANNELS:
+            x = ch[q][sel]
+            good = np.isfinite(x) & (x > 0) if q == "rop" else np.isfinite(x)
+            row[f"n_{q}"] = int(good.sum())
+            row[f"n_masked_{q}"] = int(masked[q][sel].sum())
+            if q == "rop":
+                row[c] = float(good.sum() / np.sum(1.0 / x[good])) if good.any() else np.nan
+            else:
+                row[c] = float(x[good].mean()) if good.any() else np.nan
+        for c, x in extra.items():
+            x = x[sel]
+            row[c] = float(np.nanmean(x)) if np.isfinite(x).any() else np.nan
+        m = row_mse[sel]
+        row["n_mse"] = int(np.isfinite(m).sum())
+        row["mse_MPa"] = float(np.nanmean(m)) if np.isfinite(m).any() else np.nan
+        row["mse_torque"] = loc if diam else "none (no bit diameter)"
+        row["bit_diameter_mm"] = float(diam) if diam else np.nan
+        row["source"] = source
+        rows.append(row)
+    table = pd.DataFrame(rows, columns=list(INTERVAL_TABLE_COLUMNS))
+    used = {"interval_m": float(interval_m), "bit_diameter_mm": diam, "torque_location": loc}
+    return IntervalResult(table, used, reason, source)
 
 
 def drilloff_curves(results):

@@ -36,7 +36,11 @@ from scipy.ndimage import median_filter
 
 from ..errors import InputError
 
-__all__ = ["detect_steps", "pelt_linear", "noise_sigma", "STEP_COLUMNS"]
+__all__ = ["detect_steps", "pelt_linear", "noise_sigma", "STEP_COLUMNS", "NoStepsError"]
+
+
+class NoStepsError(InputError):
+    """The log holds no constant-WOB step (a field log drilled at a varying load)."""
 
 STEP_COLUMNS = ("step", "i_start", "i_end", "t_start_s", "t_end_s", "fit_start_s",
                 "fit_end_s", "wob_level_kN", "wob_slope_kN_per_s")
@@ -157,7 +161,8 @@ def detect_steps(time_s, wob_kN, *, penalty=10.0, min_jump_kN=None, min_duration
     Raises
     ------
     InputError
-        If the log has too few samples or no step is found.
+        If the log has too few samples; `NoStepsError` (an InputError) if no step
+        is found.
     """
     t = np.asarray(time_s, dtype=float)
     w = np.asarray(wob_kN, dtype=float)
@@ -205,13 +210,13 @@ def detect_steps(time_s, wob_kN, *, penalty=10.0, min_jump_kN=None, min_duration
         np.diff(tv)))
     long_ = [s for s in merged if tb[s["e"] - 1] - tb[s["s"]] >= dmin]
     if not long_:
-        raise InputError("wob: no constant-WOB interval found (every segment is shorter than "
+        raise NoStepsError("wob: no constant-WOB interval found (every segment is shorter than "
                          f"{dmin:.3g} s)")
     top = max(s["median"] for s in long_)
     wmin = min_wob_kN if min_wob_kN is not None else 0.1 * top
     steps = [s for s in long_ if s["median"] >= wmin]
     if not steps:
-        raise InputError(f"wob: no step above {wmin:.3g} kN (the bit never went on bottom)")
+        raise NoStepsError(f"wob: no step above {wmin:.3g} kN (the bit never went on bottom)")
     rows = []
     for k, s in enumerate(steps, start=1):
         i0 = int(ok[s["s"] * b])
