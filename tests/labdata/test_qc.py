@@ -217,3 +217,79 @@ def test_require_ok():
         qc.require_ok(bad)
     with pytest.raises(ValueError, match=r"severity 'fatal' not in"):
         qc.require_ok(good, "fatal")
+
+
+# ---------------------------------------------------------------------------
+# Drill-off: measured vs rated rpm, and a saturated WOB channel, on virtual-lab logs
+# ---------------------------------------------------------------------------
+def _vlab_logs(seeds, effects=frozenset()):
+    from labdata.virtuallab import drilloff as vd
+    for seed in seeds:
+        for run in vd.plan_lab_runs("small") + vd.plan_field_runs("small"):
+            rec, _ = vd.simulate_drilloff_log(run, np.random.default_rng(seed), effects)
+            yield seed, run, rec
+
+
+@pytest.mark.parametrize("effects", [frozenset(), frozenset({"rpm_sag"})])
+def test_rpm_and_wob_clipping_silent_on_clean_virtual_logs(effects):
+    """Six seeds of the lab and field plans (the 20 % rpm sag included): no false alarm."""
+    for seed, run, rec in _vlab_logs(range(6), effects):
+        flags = [f for f in qc.check(rec) if f.code == "rpm_vs_rated" or
+                 (f.code == "clipping" and f.channel == "wob_kN")]
+        assert flags == [], (seed, run["run"], flags)
+
+
+def test_rpm_far_from_rated_is_flagged_with_the_numbers():
+    """A log rated 300 rpm that runs at 590: the flag gives the median and the ratio."""
+    (_, run, rec), = list(_vlab_logs([1]))[:1]
+    data = rec.data.copy()
+    data["rpm"] = data["rpm"] * 590.0 / 300.0
+    flag, = [f for f in qc.check(DrillOffLog(data, rec.meta)) if f.code == "rpm_vs_rated"]
+    rotating = data["rpm"][data["rpm"] > 0.05 * 300]
+    med = float(np.median(rotating.dropna()))
+    assert flag.severity == "warning" and flag.channel == "rpm"
+    assert flag.value == pytest.approx(med, rel=1e-12)
+    assert f"{med:.4g} rpm" in flag.message and "rated_rpm 300 rpm" in flag.message
+    assert f"{100 * (med / 300 - 1):+.3g} %" in flag.message
+    # a correct rated speed clears it; a missing one is no finding
+    meta = dict(rec.meta, rated_rpm=590.0)
+    assert "rpm_vs_rated" not in codes(DrillOffLog(data, meta))
+    assert "rpm_vs_rated" not in codes(DrillOffLog(data, {k: v for k, v in rec.meta.items()
+                                                          if k != "rated_rpm"}))
+
+
+@pytest.mark.parametrize("plan, fraction", [("lab", 0.9), ("field", 0.9), ("field", 0.7)])
+def test_wob_saturated_over_whole_steps_is_clipping(plan, fraction):
+    """A load cell that saturates: the virtual log's WOB cut flat at a limit below the
+    top step (field 0.7: the top two steps) gets a clipping flag on wob_kN (the
+    actuator's flat-top logic)."""
+    logs = [(r, rec) for _, r, rec in _vlab_logs([2]) if r["setting"] == plan]
+    run, rec = logs[0]
+    data = rec.data.copy()
+    limit = fraction * max(run["wob_steps_kN"])
+    data["wob_kN"] = np.minimum(data["wob_kN"], limit)
+    flags = [f for f in qc.check(DrillOffLog(data, rec.meta))
+             if f.code == "clipping" and f.channel == "wob_kN"]
+    assert len(flags) == 1 and f"max value {limit:.6g}" in flags[0].message
+    at_limit = float((data["wob_kN"] == limit).mean())
+    assert flags[0].value == pytest.approx(at_limit, abs=0.02)
+    # the same log uncut: silent
+    assert not [f for f in qc.check(rec) if f.code == "clipping" and f.channel == "wob_kN"]
+
+
+def test_wob_clipping_ignores_a_flat_synthetic_channel():
+    t = np.arange(200) * 0.5
+    w = np.full(200, 2.0)
+    w[3] = -0.09
+    assert qc.check_wob_clipping(w) == []
+    w[100:] = np.minimum(np.linspace(2.0, 4.0, 100), 3.0)  # a ramp that hits 3 kN
+    assert len(qc.check_wob_clipping(w)) == 1
+
+
+def test_depth_indexed_log_gets_the_checks_without_a_clock():
+    z = 1e6 + 152.4 * np.arange(300)
+    rng = np.random.default_rng(4)
+    df = pd.DataFrame({"depth_mm": z, "wob_kN": 50 + rng.normal(0, 1, 300),
+                       "rpm": 150 + rng.normal(0, 1, 300)})
+    flags = qc.check(DrillOffLog(df, {"rated_rpm": 300.0}))
+    assert [f.code for f in flags] == ["rpm_vs_rated"]
