@@ -41,13 +41,19 @@ def test_split_name(name, expected):
     assert split_name(name) == expected
 
 
-def test_lower_case_metadata_units_resolve_by_dimension():
-    assert resolve_unit("kn", "force").symbol == "kN"
-    assert resolve_unit("mpa", "pressure").symbol == "MPa"
-    assert resolve_unit("hz", "frequency").symbol == "Hz"
-    # "nm" is nanometre for a length and newton metre for a torque
-    assert resolve_unit("nm", "length").symbol == "nm"
-    assert resolve_unit("nm", "torque").symbol == "Nm"
+@pytest.mark.parametrize("spelling, dimension, symbol", [
+    # metadata keys are lower case: resolved by dimension
+    ("kn", "force", "kN"), ("mpa", "pressure", "MPa"), ("hz", "frequency", "Hz"),
+    # the same spelling means other units for other quantities: "nm" is nanometre for a
+    # length and newton metre for a torque; N_m is N/m for a stiffness and N*m for a
+    # torque; G is gravities for a shock, g grams for a mass; F is feet for a depth (LAS)
+    # and Fahrenheit for a temperature
+    ("nm", "length", "nm"), ("nm", "torque", "Nm"), ("N_m", "stiffness", "N_m"),
+    ("N_m", "torque", "Nm"), ("kN_m", "stiffness", "kN_m"), ("G", "acceleration", "gn"),
+    ("g", "mass", "g"), ("F", "length", "ft"), ("F", "temperature", "F"),
+])
+def test_spelling_resolves_by_dimension(spelling, dimension, symbol):
+    assert resolve_unit(spelling, dimension).symbol == symbol
 
 
 def test_unknown_unit_is_refused_with_place_and_allowed_units():
@@ -185,18 +191,6 @@ def test_aliases_point_into_the_table():
         assert resolve_unit(spelling.upper(), UNITS[target].dimension).symbol == target
     for (dim, spelling), target in ALIASES_BY_DIMENSION.items():
         assert UNITS[target].dimension == dim and resolve_unit(spelling, dim).symbol == target
-
-
-def test_same_spelling_other_quantity():
-    """N_m is N/m for a stiffness and N*m for a torque; G is gravities for a shock, g is
-    grams for a mass; F is feet for a depth and Fahrenheit for a temperature."""
-    assert resolve_unit("N_m", "stiffness").symbol == "N_m"
-    assert resolve_unit("N_m", "torque").symbol == "Nm"
-    assert resolve_unit("kN_m", "stiffness").symbol == "kN_m"
-    assert resolve_unit("G", "acceleration").symbol == "gn"
-    assert resolve_unit("g", "mass").symbol == "g"
-    assert resolve_unit("F", "length").symbol == "ft"
-    assert resolve_unit("F", "temperature").symbol == "F"
 
 
 def test_unknown_or_wrong_unit_lists_the_allowed_ones():
