@@ -6,6 +6,12 @@ Every unit has a dimension and a factor (and, for temperatures, an offset) to
 the SI unit of that dimension. Converting between two units of the same
 dimension is ``si = value * factor + offset``.
 
+Other spellings -- US and field names, LAS and vendor spellings, slash forms
+(``kips``, ``kft_lb``, ``gal_per_min``, ``L/min``, ``m/h``, SLB's ``KMN`` for kN.m) --
+are `ALIASES` of the units of the table, so every factor is defined once; a few
+spellings mean different units for different quantities (`ALIASES_BY_DIMENSION`:
+``N_m`` is N.m for a torque and N/m for a stiffness, LAS ``F`` on a depth is feet).
+
 Weight on bit logged as a mass (``wob_kg``, ``wob_lb``, ``wob_klb``) is a force:
 for quantities of dimension ``force`` the mass units are read as kilogram-force
 (9.80665 N), pound-force and kilo-pound-force.

@@ -222,3 +222,21 @@ def test_vendor_spellings_of_the_unit_table(tmp_path):
     assert d["spp_psi"].iloc[0] == pytest.approx(70.0e3 / 6894.757293168, rel=1e-12)
     assert d["rop_m_per_h"].iloc[1] == pytest.approx(10.0 * 0.3048, rel=1e-14)
     assert d["annulus_temperature_C"].iloc[1] == pytest.approx((40.0 - 32) / 1.8, rel=1e-12)
+
+
+def test_time_log_keeps_its_negative_values(tmp_path):
+    """Off bottom a time log's zero load reads +- noise: negatives stay (QC negative_wob
+    judges an offset); only the sentinels are masked."""
+    text = (DATA / "drilloff_time.las").read_text()
+    head, body = text.split("~A\n")
+    rows = [ln.split() for ln in body.splitlines() if ln.strip()]
+    rows[0][2] = "-0.02"       # WOB [KLBF] noise around zero
+    rows[1][8] = "-999.0"      # a sentinel in GR other than the NULL
+    p = tmp_path / "neg.las"
+    p.write_text(head + "~A\n" + "\n".join(" ".join(r) for r in rows) + "\n")
+    rec = read_drilloff(p)
+    assert rec.data["wob_kN"].iloc[0] == pytest.approx(-0.02 * LBF, rel=1e-12)
+    assert np.isnan(rec.data["gamma_ray_gAPI"].iloc[1])
+    assert set(rec.provenance["masked"]) == {"GR"}
+    assert [f.channel for f in rec.qc if f.code == "masked_values"] == ["gamma_ray_gAPI"]
+    assert "depth_indexed" not in {f.code for f in rec.qc}
