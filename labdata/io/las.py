@@ -257,7 +257,7 @@ def read_las(source, qc: bool = True):
     index = las.curves[0].mnemonic
     required = None
     if "time" not in taken:
-        if taken.get("depth") != index:
+        if _MNEMONIC_TO_Q.get(present[0]) != "depth" or "depth" not in taken:
             raise FormatError(path, f"time is required: this log is indexed by {index!r} and "
                               f"has no TIME or ETIM curve (bitrock does not derive time from "
                               f"depth)", channel=index)
@@ -396,7 +396,8 @@ def _las_text(v):
 
 
 def write_las(record, path, units=None):
-    """Write a drill-off log as LAS 2.0, indexed by TIME.
+    """Write a drill-off log as LAS 2.0, indexed by TIME (a depth-indexed log without
+    time: by its depth, as DBTM).
 
     Parameters
     ----------
@@ -410,10 +411,13 @@ def write_las(record, path, units=None):
     import lasio
     umap = check_units_map(units)
     df = out_frame(record.data, umap)
-    tcol = next((c for c in df.columns if parse_name(str(c))[0] is not None
-                 and parse_name(str(c))[0].name == "time"), None)
+
+    def column_of(quantity):
+        return next((c for c in df.columns if parse_name(str(c))[0] is not None
+                     and parse_name(str(c))[0].name == quantity), None)
+    tcol = column_of("time") or column_of("depth")
     if tcol is None:
-        raise InputError("write_las: the log has no time column")
+        raise InputError("write_las: the log has neither a time nor a depth column")
     order = [tcol] + [c for c in df.columns if c != tcol]
     las = lasio.LASFile()
     if record.meta.get("run") is not None:

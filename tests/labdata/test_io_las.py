@@ -240,3 +240,25 @@ def test_time_log_keeps_its_negative_values(tmp_path):
     assert set(rec.provenance["masked"]) == {"GR"}
     assert [f.channel for f in rec.qc if f.code == "masked_values"] == ["gamma_ray_gAPI"]
     assert "depth_indexed" not in {f.code for f in rec.qc}
+
+
+def test_depth_indexed_round_trip(tmp_path):
+    rec = read_drilloff(_rig(tmp_path))
+    back = read_drilloff(write_drilloff(rec, tmp_path / "back.las", units={"wob": "kkgf"}))
+    pd.testing.assert_frame_equal(back.data, rec.data, rtol=1e-13)
+    assert back.provenance["index"] == "depth_mm" and back.provenance["las_index"] == "DBTM"
+
+
+def test_depth_index_and_a_preferred_bit_depth(tmp_path):
+    """Indexed by DEPT with a DBTM curve too: depth-indexed, depth_mm is the bit depth."""
+    text = RIG_LAS.replace(" ROP5        .M/HR", " DBTM        .M                 : bit depth\n"
+                           " ROP5        .M/HR").replace("~A    DEPT  ROP5", "~A    DEPT  DBTM  ROP5")
+    lines = text.split("\n")
+    for i, ln in enumerate(lines):
+        if ln.startswith(" 1000.") and "." in ln.split()[0]:
+            parts = ln.split()
+            lines[i] = " ".join([parts[0], str(float(parts[0]) - 0.5)] + parts[1:])
+    rec = read_drilloff(_rig(tmp_path, "\n".join(lines)))
+    assert rec.provenance["index"] == "depth_mm"
+    assert rec.data["depth_mm"].iloc[0] == pytest.approx(999.5e3)
+    assert rec.data["dept_m"].iloc[0] == 1000.0

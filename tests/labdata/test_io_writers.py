@@ -30,8 +30,10 @@ def test_missing_time_column(tmp_path):
     rec = ActuatorRecord(pd.DataFrame({"displacement_mm": [0.0], "force_kN": [1.0]}), {})
     with pytest.raises(InputError, match=r"write_lvm: the record has no time column"):
         write_actuator(rec, tmp_path / "a.lvm")
-    log = DrillOffLog(pd.DataFrame({"depth_mm": [0.0], "wob_kN": [1.0]}), {})
-    with pytest.raises(InputError, match=r"write_las: the log has no time column"):
+    # a depth-indexed log is written indexed by depth; one with neither is refused
+    log = DrillOffLog(pd.DataFrame({"wob_kN": [1.0]}), {})
+    with pytest.raises(InputError, match=r"write_las: the log has neither a time nor a "
+                                         r"depth column"):
         write_drilloff(log, tmp_path / "d.las")
 
 
