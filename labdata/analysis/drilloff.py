@@ -303,6 +303,10 @@ def analyse_drilloff(log, *, rated_rpm=None, bit_diameter_mm=None, mu=None,
     interval the ROP interval carried through the 1/ROP term.
     """
     df, meta, source = _frame_and_meta(log)
+    if "time_s" not in df.columns and "depth_mm" in df.columns:
+        raise NoStepsError(f"{source}: depth-indexed log with no time column: WOB steps and "
+                           "ROP fits need a clock; analyse it by depth interval "
+                           "(analyse_depth_intervals; bitrock drilloff does)")
     for col in ("time_s", "depth_mm", "wob_kN"):
         if col not in df.columns:
             raise InputError(f"{source}: drill-off log has no {col!r} column "

@@ -139,3 +139,10 @@ def test_time_log_without_steps_falls_back_to_intervals(tmp_path, capsys):
     steps, founder, failures, window, intervals = drilloff_report([p], interval_m=0.01)
     assert len(steps) == 0 and failures == [] and len(intervals) == 1
     assert intervals[0].reason.startswith("no constant-WOB steps (wob: no")
+
+
+def test_step_analysis_of_a_depth_log_says_what_to_do():
+    from labdata.analysis.drilloff import NoStepsError, analyse_drilloff
+    with pytest.raises(NoStepsError, match=r"field\.las: depth-indexed log with no time "
+                                           r"column: .*analyse_depth_intervals"):
+        analyse_drilloff(_log())
