@@ -324,10 +324,10 @@ def _loader_flags(rec, skipped, masked, names, depth_indexed):
         if not parts:
             continue
         k = info.get("negative", 0) + info.get("sentinel", 0)
+        nulls = f" (the curve also has {info['null']} NULL value(s))" if info["null"] else ""
         out.append(QCFlag("masked_values", "warning",
                           f"curve {mn}: {' and '.join(parts)} masked as missing (NaN), not "
-                          f"averaged in (the curve also has {info['null']} NULL value(s))", by_mn[mn],
-                          float(k)))
+                          f"averaged in{nulls}", by_mn[mn], float(k)))
     if depth_indexed:
         d = rec.data["depth_mm"].to_numpy(float)
         step = float(np.nanmedian(np.diff(d))) if len(d) > 1 else float("nan")
