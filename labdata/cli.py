@@ -22,9 +22,14 @@ __all__ = ["register", "inspect_path", "inspect_file", "inspect_folder", "record
 INSPECT_VERSION = 1
 
 INSPECT_EPILOG = """\
-Exit status: 0, also when some files cannot be read (they are listed with the
-reason); with --strict, 2 when any file failed to load, any record has a QC
-flag of severity "error" or a file differs from the campaign's manifest.
+Exit status: for a folder 0, also when some of its files cannot be read (they are
+listed with the reason); for one FILE that cannot be read, 2 (the reason on stderr).
+With --strict, 2 when any file failed to load, any record has a QC flag of severity
+"error" or a file differs from the campaign's manifest.
+
+Files that do not name their columns (headerless, foreign names, conditions in the
+file name, MATLAB variables) are read through a format profile: --format FILE, or
+bitrock-format.toml in the data folder or a folder above (see labdata.io.profile).
 
 JSON output (--json; keys sorted, NaN as null, every key always present):
   inspect_version   1 (bumped on any incompatible change)
@@ -39,6 +44,9 @@ JSON output (--json; keys sorted, NaN as null, every key always present):
     meta              metadata, canonical keys with units (frequency_hz, wob_kn ...);
                       AE per-trace lists (record_start_ns, record_ids) are left out
     channels          data columns (AE: trace ids)
+    units             {channel: unit} of the canonical columns (null outside the
+                      nomenclature; AE: "V")
+    profile           null, or {path, entry} of the format profile that mapped the file
     rows              number of samples (null for AE)
     traces            number of traces (AE only, else null)
     duration_s        time span of the record [s] (null if unknown)
@@ -138,6 +146,8 @@ def record_entry(record, root: Path | None = None) -> dict:
         "meta": jsonio.to_jsonable({k: v for k, v in record.meta.items()
                                     if k not in _PER_TRACE_KEYS}),
         "channels": [str(c) for c in s.get("channels", [])],
+        "units": _units(record, s),
+        "profile": _profile_of(record),
         "rows": None if is_ae else s.get("rows"),
         "traces": s.get("traces") if is_ae else None,
         "duration_s": s.get("duration_s"),
@@ -146,6 +156,25 @@ def record_entry(record, root: Path | None = None) -> dict:
         "n_qc_errors": sum(f["severity"] == "error" for f in qc),
         "n_qc_warnings": sum(f["severity"] == "warning" for f in qc),
     }
+
+
+def _units(record, summary) -> dict:
+    """Unit of each channel: from the canonical name (labdata.nomenclature); AE: volts."""
+    if record.kind == "ae":
+        return {str(c): "V" for c in summary.get("channels", [])}
+    from .io.naming import parse_name
+    out = {}
+    for c in summary.get("channels", []):
+        q, u = parse_name(str(c))
+        out[str(c)] = None if q is None else q.unit
+    return out
+
+
+def _profile_of(record):
+    prof = record.provenance.get("profile")
+    if not isinstance(prof, dict):
+        return None
+    return {"path": prof.get("path"), "entry": prof.get("entry")}
 
 
 def _document(path, kind, records, failures, manifest, root=None) -> dict:
@@ -287,6 +316,12 @@ def format_inspection(doc, verbose=False) -> str:
             out += ["", f"{e['path']} ({e['kind']}, {e['format']}):"]
             out += [f"  {k}: {v}" for k, v in sorted(e["meta"].items())]
             out.append("  channels: " + ", ".join(e["channels"]))
+            if e["kind"] != "ae":
+                out.append("  units: " + ", ".join(f"{c} [{u}]" for c, u in e["units"].items()
+                                                   if u is not None))
+            if e["profile"]:
+                out.append(f"  format profile: {e['profile']['path']}, "
+                           f"{e['profile']['entry']}")
             out += [f"  QC {f['severity']}: {f['code']}"
                     + (f" [{f['channel']}]" if f["channel"] else "") + f": {f['message']}"
                     for f in e["qc"]]
@@ -326,6 +361,10 @@ def _cmd_inspect(args) -> int:
         _emit(jsonio.dumps(doc))
     else:
         _emit(format_inspection(doc, verbose=args.verbose or doc["type"] == "file"))
+    if doc["type"] == "file" and doc["failures"]:
+        f = doc["failures"][0]
+        print(f"bitrock inspect: error: {f['path']}: {f['message']}", file=sys.stderr)
+        return 2
     if args.strict and not doc["summary"]["ok"]:
         s = doc["summary"]
         print(f"bitrock inspect: strict: {s['failures']} failure(s), {s['qc_errors']} QC "

@@ -20,6 +20,18 @@ from labdata.errors import BitrockError
 _COMMAND_MODULES = ("labdata.cli", "damper.cli", "acoustic.cli", "labdata.analysis_cli",
                     "dem.cli", "reports.validation_cli", "reports.commands")
 
+# Every command that reads lab data files, as the words typed after ``bitrock``: each gets
+# ``--format FILE``, a format profile (labdata.io.profile) that every loader uses while the
+# command runs, for files that do not name their columns. Commands not installed are
+# skipped; one that already defines --format itself is left alone.
+DATA_COMMANDS = (("inspect",), ("damper", "analyze"), ("damper", "surface"), ("acoustic",),
+                 ("drilloff",), ("sieve",), ("loop",), ("report",))
+
+FORMAT_HELP = ("format profile (TOML) saying what the columns of headerless or foreign-named "
+               "files hold, their units and the metadata in their names; default: "
+               "bitrock-format.toml in the data folder or a folder above (see "
+               "labdata.io.profile)")
+
 EXIT_OK, EXIT_USER_ERROR, EXIT_INTERNAL = 0, 2, 3
 
 
@@ -51,7 +63,33 @@ def build_parser() -> argparse.ArgumentParser:
                 continue
             raise
         mod.register(sub)
+    for words in DATA_COMMANDS:
+        p = _subcommand(sub, words)
+        if p is not None and "--format" not in p._option_string_actions:
+            p.add_argument("--format", metavar="FILE", dest="format_profile", default=None,
+                           help=FORMAT_HELP)
     return parser
+
+
+def _subcommand(sub, words):
+    """The parser of ``bitrock WORD [WORD ...]``, or None where it is not installed."""
+    p = sub.choices.get(words[0])
+    for w in words[1:]:
+        if p is None:
+            return None
+        subs = [a for a in p._actions if isinstance(a, argparse._SubParsersAction)]
+        p = subs[0].choices.get(w) if subs else None
+    return p
+
+
+def _run(args):
+    """Run the command, within the --format profile when one was given."""
+    path = getattr(args, "format_profile", None)
+    if not path:
+        return args.func(args)
+    from labdata.io.profile import load_profile, use_profile
+    with use_profile(load_profile(path)):
+        return args.func(args)
 
 
 def _version() -> str:
@@ -69,7 +107,7 @@ def main(argv=None) -> int:
         parser.print_help()
         return EXIT_OK
     try:
-        rc = args.func(args)
+        rc = _run(args)
     except _user_errors() as exc:
         msg = str(exc)
         if isinstance(exc, OSError) and exc.filename:

@@ -267,8 +267,10 @@ def test_inspect_strict_exits_2_on_corrupt_files(capsys, corrupt_folder):
     assert "strict: 6 failure(s)" in err and "Traceback" not in err
     rc, out, err = _run(capsys, "inspect", corrupt_folder / "empty.csv", "--strict", "--json")
     assert rc == 2 and json.loads(out)["failures"][0]["path"].endswith("empty.csv")
+    # one FILE that cannot be read is an error: exit 2, the reason on stderr, no traceback
     rc, out, err = _run(capsys, "inspect", corrupt_folder / "empty.csv")
-    assert rc == 0 and "FAILURES (1):" in out
+    assert rc == 2 and "FAILURES (1):" in out
+    assert re.fullmatch(r"bitrock inspect: error: \S*empty\.csv: empty file\n", err), err
 
 
 @needs_lab

@@ -1,4 +1,4 @@
-"""The lab's text format, shared by every kind: ``# key: value`` lines, a header, CSV data.
+"""The lab's text format, shared by every kind: ``# key: value`` lines, a header, the data.
 
 ::
 
@@ -11,14 +11,24 @@
 Metadata lines start with ``#``; the key is everything before the first ``:`` (lower
 case, unit in the key), the value is typed by `labdata.io.metavalues`. A ``#`` line
 without ``:`` is a comment (kept in ``provenance["comments"]``). Then one header row
-and comma-separated data with ``.`` as decimal mark (a tab-separated header switches to
-tab). Missing values are empty fields and read as NaN; they are never dropped.
-The data are parsed by pandas' C reader; Python only walks the metadata lines.
+and the data. Missing values are empty fields and read as NaN; they are never dropped.
+
+What real lab PCs write is read too (`read_table`, sniffed from the header):
+
+- separators ``,`` (the lab's own), ``;`` (European Excel exports), tab, or runs of
+  blanks (MATLAB ``save -ascii``, Fortran-style columns);
+- a comma decimal mark (``0,25``) in files not separated by commas;
+- a UTF-8 byte-order mark, CRLF line ends, cp1252 text (``°C``, ``µm``).
+
+A file without a header row (numbers on the first line) needs a column map: a format
+profile (`labdata.io.profile`). The data are parsed by pandas' C reader; Python only
+walks the metadata lines.
 """
 from __future__ import annotations
 
 import io
 import re
+from dataclasses import dataclass
 
 import pandas as pd
 
@@ -27,7 +37,8 @@ from .assemble import build_record, read_source, text_of
 from .metavalues import format_value
 from .naming import check_units_map, output_column, output_meta_key
 
-__all__ = ["parse_text", "read_text", "write_text", "sniff_text_kind"]
+__all__ = ["parse_text", "read_text", "write_text", "sniff_text_kind", "read_table",
+           "TextTable", "sniff_delimiter", "sniff_decimal", "parse_header", "DELIMITERS"]
 
 NA_VALUES = ["", "nan", "NaN", "NAN"]
 _PANDAS_LINE = re.compile(r"line (\d+)")
@@ -63,6 +74,223 @@ def _split(text: str, path: str):
     return meta, lines, comments, None, ""
 
 
+# Delimiters a profile (or the sniffer) may name; "whitespace" is any run of blanks/tabs.
+DELIMITERS = {",": ",", ";": ";", "\t": "\t", "tab": "\t", "whitespace": "whitespace",
+              " ": "whitespace"}
+DELIMITER_FORMATS = {",": "csv", ";": "ssv", "\t": "tsv", "whitespace": "wsv"}
+_COMMA_NUM = re.compile(r"[+-]?\d*,\d+(?:[eE][+-]?\d+)?\Z")
+_DOT_NUM = re.compile(r"(?:\d|\A[+-]?)\.\d")
+_NUMBER = re.compile(r"[+-]?(?:\d+[.,]?\d*|[.,]\d+)(?:[eE][+-]?\d+)?\Z|[+-]?(?:nan|inf)\Z",
+                     re.IGNORECASE)
+
+
+def sniff_delimiter(line: str, header: bool = True) -> str:
+    """Delimiter of a header row (or, ``header=False``, of a first data row).
+
+    Header: ``,`` if present, else ``;``, else tab, else whitespace when the row has
+    several blank-separated names. Data: ``;``, else tab, else ``,`` unless every
+    blank-separated field is a comma-decimal number (``1,5  2,25``: whitespace).
+    """
+    if header:
+        for sep in (",", ";", "\t"):
+            if sep in line:
+                return sep
+        return "whitespace" if len(line.split()) > 1 else ","
+    for sep in (";", "\t"):
+        if sep in line:
+            return sep
+    fields = line.split()
+    if "," in line:
+        if len(fields) > 1 and all(_COMMA_NUM.match(f) for f in fields):
+            return "whitespace"
+        return ","
+    return "whitespace" if len(fields) > 1 else ","
+
+
+def sniff_decimal(lines, sep: str) -> str:
+    """``","`` when the data write decimals with a comma (and never with a point);
+    always ``"."`` for comma-separated files."""
+    if sep == ",":
+        return "."
+    comma = dot = False
+    for line in lines:
+        fields = line.split() if sep == "whitespace" else line.split(sep)
+        for f in fields:
+            f = f.strip()
+            comma = comma or bool(_COMMA_NUM.match(f))
+            dot = dot or bool(_DOT_NUM.search(f))
+    return "," if comma and not dot else "."
+
+
+def _split_fields(line: str, sep: str) -> list[str]:
+    return line.split() if sep == "whitespace" else [h.strip() for h in line.split(sep)]
+
+
+def parse_header(head: str, sep: str, path: str, line: int) -> list[str]:
+    """Column names of header row ``head``; empty, duplicate or numeric-only names (a
+    headerless file) are a FormatError."""
+    names = _split_fields(head, sep)
+    if any(not h for h in names):
+        raise FormatError(path, f"empty column name in the header ({head!r})", line=line)
+    if all(_NUMBER.match(h) for h in names):
+        raise FormatError(path, f"the first row after the metadata holds numbers, not "
+                          f"column names ({head.strip()[:60]!r}): a headerless file; say "
+                          f"what its columns hold in a format profile "
+                          f"(bitrock-format.toml in its folder or --format FILE; see "
+                          f"labdata.io.profile)", line=line)
+    dup = sorted({h for h in names if names.count(h) > 1})
+    if dup:
+        raise FormatError(path, f"duplicate column name(s) {', '.join(dup)}", line=line,
+                          channel=dup[0])
+    return names
+
+
+@dataclass
+class TextTable:
+    """A text file split into metadata and a raw table (columns as named in the file).
+
+    ``names`` are the header's names (None for a headerless file, whose columns are
+    numbered 0, 1, ...); ``header_line`` is the 1-based line of the header (of the
+    line before the first data row for a headerless file); ``line_of(i)`` gives the
+    file line of data row ``i``.
+    """
+
+    meta: dict
+    meta_lines: dict
+    comments: list
+    names: list | None
+    df: pd.DataFrame
+    sep: str
+    decimal: str
+    header_line: int
+    line_of: object
+    skipped: int = 0
+
+    @property
+    def format(self) -> str:
+        return DELIMITER_FORMATS[self.sep]
+
+    def provenance(self) -> dict:
+        out = {}
+        if self.comments:
+            out["comments"] = self.comments
+        if self.sep != ",":
+            out["delimiter"] = "tab" if self.sep == "\t" else self.sep
+        if self.decimal != ".":
+            out["decimal"] = self.decimal
+        if self.skipped:
+            out["skipped_lines"] = self.skipped
+        return out
+
+
+def _drop_lines(text: str, n: int, path: str) -> str:
+    pos = 0
+    for i in range(n):
+        nl = text.find("\n", pos)
+        if nl < 0:
+            raise FormatError(path, f"skip_rows = {n} but the file has only {i + 1} line(s)")
+        pos = nl + 1
+    return text[pos:]
+
+
+def read_table(text: str, path: str, *, delimiter=None, decimal=None, header=True,
+               skip_rows=0, skip_after_header=0) -> TextTable:
+    """Split decoded text into `TextTable` (metadata lines, header, data).
+
+    Parameters
+    ----------
+    delimiter : {",", ";", "\\t", "tab", "whitespace"}, optional
+        Field separator; sniffed from the header (or first data row) when None.
+    decimal : {".", ","}, optional
+        Decimal mark; sniffed from the data when None (``,`` only for files not
+        separated by commas).
+    header : bool
+        False for a headerless file (columns numbered from 0).
+    skip_rows : int
+        Lines ignored at the top of the file (a vendor preamble), before any
+        ``# key: value`` metadata lines.
+    skip_after_header : int
+        Lines between the header and the data (a units row).
+    """
+    text = _drop_lines(text, skip_rows, path) if skip_rows else text
+    meta, meta_lines, comments, first, body = _split(text, path)
+    meta_lines = {k: v + skip_rows for k, v in meta_lines.items()}
+    if first is None:
+        raise FormatError(path, "no header row: the file holds only metadata lines" if header
+                          else "no data rows: the file holds only metadata lines",
+                          line=(len(meta_lines) or None) if not skip_rows else None)
+    first += skip_rows
+    lines = body.split("\n")
+    head = lines[0].rstrip("\r")
+    sep = DELIMITERS[delimiter] if delimiter is not None else sniff_delimiter(head, header)
+    names = None
+    if header:
+        names = parse_header(head, sep, path, first)
+    n_before = (1 + skip_after_header) if header else 0
+    sample = [ln for ln in lines[n_before:n_before + 200] if ln.strip()]
+    if decimal is None:
+        decimal = sniff_decimal(sample, sep)
+    if sep == "," and decimal == ",":
+        raise FormatError(path, "decimal mark ',' needs a delimiter other than ','")
+    header_line = first if header else first - 1
+    try:
+        df = pd.read_csv(io.StringIO(body), sep=r"\s+" if sep == "whitespace" else sep,
+                         engine="c", header=0 if header else None, decimal=decimal,
+                         skiprows=list(range(1, 1 + skip_after_header)) if header else None,
+                         na_values=NA_VALUES, keep_default_na=False, skipinitialspace=True,
+                         dtype=None, low_memory=False)
+    except pd.errors.ParserError as exc:
+        m = _PANDAS_LINE.search(str(exc))
+        line = first + int(m.group(1)) - 1 if m else None
+        raise FormatError(path, f"wrong number of fields: {exc}".replace("\n", " "),
+                          line=line) from None
+    except (pd.errors.EmptyDataError, UnicodeDecodeError, ValueError) as exc:
+        raise FormatError(path, f"unreadable table: {exc}", line=first) from None
+    if not isinstance(df.index, pd.RangeIndex) or (names and df.shape[1] != len(names)):
+        # pandas takes a first data row longer than the header as an index: refuse
+        raise FormatError(path, f"a data row has more fields than the {len(names or ())} "
+                          f"column name(s) of the header: the extra values would be lost",
+                          line=first + 1 + skip_after_header)
+    if header:
+        df.columns = names
+    ncols = df.shape[1]
+    if sep == "whitespace":
+        _check_short_rows_ws(df, lines[n_before:], ncols, path, first + n_before)
+    else:
+        check_body = body if header and not skip_after_header else "\n".join(
+            [""] + lines[n_before:])
+        _check_short_rows(check_body, sep, ncols, len(df), path, first + n_before - 1,
+                          header_fields=None if check_body is body else 1)
+
+    def line_of(i):
+        lineno, row = first + n_before - 1, -1
+        for ln in lines[n_before:]:
+            lineno += 1
+            if ln.strip():
+                row += 1
+                if row == i:
+                    return lineno
+        return None
+
+    return TextTable(meta, meta_lines, comments, names, df, sep, decimal, header_line,
+                     line_of, skip_rows)
+
+
+def _check_short_rows_ws(df, lines, ncols, path, first_line):
+    """Whitespace-separated rows cannot have empty fields: a NaN that no ``nan`` cell
+    explains is a short row."""
+    if not df.isna().to_numpy().any():
+        return
+    lineno = first_line - 1
+    for ln in lines:
+        lineno += 1
+        k = len(ln.split())
+        if k and k < ncols:
+            raise FormatError(path, f"row has {k} field(s), the first row has {ncols}: "
+                              f"truncated file or missing value (whitespace-separated files "
+                              f"cannot leave a field empty)", line=lineno)
+
+
 def parse_text(source, kind: str | None = None, qc: bool = True):
     """Parse a text file into a record of ``kind`` (detected from the header when None).
 
@@ -77,46 +305,18 @@ def parse_text(source, kind: str | None = None, qc: bool = True):
     ------
     FormatError
         Empty, binary or truncated file, short or long rows, non-numeric cells,
-        missing required columns, unknown units, inconsistent metadata.
+        missing required columns, unknown units, inconsistent metadata, a headerless
+        file (which needs a format profile, `labdata.io.profile`).
     """
     raw, path = read_source(source)
     text = text_of(raw, path)
-    meta, meta_lines, comments, header_line, body = _split(text, path)
-    if header_line is None:
-        raise FormatError(path, "no header row: the file holds only metadata lines",
-                          line=len(meta_lines) or None)
-    header = body.split("\n", 1)[0].rstrip("\r")
-    sep = "\t" if "," not in header and "\t" in header else ","
-    names = [h.strip() for h in header.split(sep)]
-    if any(not h for h in names):
-        raise FormatError(path, f"empty column name in the header ({header!r})",
-                          line=header_line)
-    dup = sorted({h for h in names if names.count(h) > 1})
-    if dup:
-        raise FormatError(path, f"duplicate column name(s) {', '.join(dup)}", line=header_line,
-                          channel=dup[0])
+    tab = read_table(text, path)
     if kind is None:
-        kind = sniff_text_kind(names, meta, path)
-    try:
-        df = pd.read_csv(io.StringIO(body), sep=sep, engine="c", na_values=NA_VALUES,
-                         keep_default_na=False, skipinitialspace=True, dtype=None,
-                         low_memory=False)
-    except pd.errors.ParserError as exc:
-        m = _PANDAS_LINE.search(str(exc))
-        line = header_line + int(m.group(1)) - 1 if m else None
-        raise FormatError(path, f"wrong number of fields: {exc}".replace("\n", " "),
-                          line=line) from None
-    except (pd.errors.EmptyDataError, UnicodeDecodeError, ValueError) as exc:
-        raise FormatError(path, f"unreadable table: {exc}", line=header_line) from None
-    df.columns = names
-    _check_short_rows(body, sep, len(names), len(df), path, header_line)
-
-    def line_of(i):
-        return _line_of_row(body, i, header_line)
-
-    return build_record(kind, df, meta, path, "csv" if sep == "," else "tsv", raw,
-                        line_of=line_of, meta_lines=meta_lines, header_line=header_line,
-                        extra_provenance={"comments": comments} if comments else None, qc=qc)
+        kind = sniff_text_kind(tab.names, tab.meta, path)
+    return build_record(kind, tab.df, tab.meta, path, tab.format, raw,
+                        line_of=tab.line_of, meta_lines=tab.meta_lines,
+                        header_line=tab.header_line,
+                        extra_provenance=tab.provenance() or None, qc=qc)
 
 
 read_text = parse_text
@@ -144,17 +344,6 @@ def _check_short_rows(body, sep, ncols, nrows, path, header_line, header_fields=
         if k < ncols:
             raise FormatError(path, f"row has {k} field(s), the header has {ncols}: "
                               f"truncated file or missing separator", line=lineno)
-
-
-def _line_of_row(body, i, header_line):
-    lineno, row = header_line, -1
-    for line in body.split("\n")[1:]:
-        lineno += 1
-        if line.strip():
-            row += 1
-            if row == i:
-                return lineno
-    return None
 
 
 def sniff_text_kind(names, meta, path) -> str:
