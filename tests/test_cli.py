@@ -329,3 +329,110 @@ def test_closed_output_pipe_is_not_an_internal_error(monkeypatch, capsys):
         sys.stdout = stdout
     assert rc == 0
     assert "internal error" not in capsys.readouterr().err
+
+
+# ----------------------------------------------------------------------------- --format
+
+from tests.conftest import REAL_DATA, needs_real  # noqa: E402
+
+PROFILES = Path(__file__).resolve().parents[1] / "examples" / "real" / "profiles"
+
+
+def test_every_command_that_reads_data_takes_format(capsys):
+    from reports.cli import DATA_COMMANDS, _subcommand, build_parser
+    parser = build_parser()
+    sub = next(a for a in parser._actions if a.__class__.__name__ == "_SubParsersAction")
+    found = 0
+    for words in DATA_COMMANDS:
+        p = _subcommand(sub, words)
+        if p is None:  # a package that is not installed
+            continue
+        found += 1
+        assert "--format" in p._option_string_actions, words
+        assert "format profile" in p.format_help(), words
+    assert found >= 6  # inspect, damper analyze/surface, drilloff, sieve, report at least
+    for words in (("synth",), ("demo",)):  # these do not read lab files
+        p = _subcommand(sub, words)
+        assert p is None or "--format" not in p._option_string_actions
+
+
+@needs_real
+@pytest.mark.parametrize("folder, profile, n", [("mr_damper_utfsm", "utfsm.toml", 30),
+                                                ("mr_damper_utfpr", "utfpr.toml", 82)])
+def test_inspect_each_real_actuator_file_with_format(capsys, folder, profile, n):
+    files = sorted(f for f in (REAL_DATA / "actuator" / folder).iterdir()
+                   if f.suffix in (".txt", ".mat") and f.name != "boucwen_parameters.mat")
+    assert len(files) == n
+    for f in files:
+        rc, out, err = _run(capsys, "inspect", f, "--format", PROFILES / profile, "--json")
+        assert rc == 0, (f.name, err)
+        doc = json.loads(out)
+        assert doc["failures"] == [] and len(doc["records"]) == 1
+        e = doc["records"][0]
+        assert e["kind"] == "actuator"
+        assert e["channels"] == ["time_s", "displacement_mm", "force_kN", "velocity_mm_s"]
+        assert e["units"] == {"time_s": "s", "displacement_mm": "mm", "force_kN": "kN",
+                              "velocity_mm_s": "mm_s"}
+        assert e["profile"]["path"].endswith(profile)
+    # the text listing of one file names kind, channels, units and the profile
+    rc, out, err = _run(capsys, "inspect", files[0], "--format", PROFILES / profile)
+    assert rc == 0 and out.splitlines()[3].startswith(f"actuator  {files[0].stem}  ")
+    assert "  channels: time_s, displacement_mm, force_kN, velocity_mm_s" in out
+    assert "  units: time_s [s], displacement_mm [mm], force_kN [kN], velocity_mm_s [mm_s]" \
+        in out
+    assert f"  format profile: {PROFILES / profile}, files[" in out
+
+
+@needs_real
+def test_a_real_headerless_file_without_its_profile_exits_2_with_the_reason(capsys):
+    f = REAL_DATA / "actuator" / "mr_damper_utfsm" / "10mm1Hz0A.txt"
+    rc, out, err = _run(capsys, "inspect", f)
+    assert rc == 2 and "Traceback" not in err
+    assert err.startswith(f"bitrock inspect: error: {f}: line 1: the first row after the "
+                          f"metadata holds numbers")
+    assert "format profile" in err
+
+
+def test_a_bad_profile_is_one_line_without_traceback(capsys, tmp_path):
+    data = tmp_path / "2mm5Hz0A.txt"
+    data.write_text("0 1 2 3\n0.01 1 2 3\n")
+    prof = tmp_path / "bad.toml"
+    prof.write_text('[[files]]\nkind = "actuator"\n[files.columns]\n0 = "tiem_s"\n')
+    for argv in (["inspect", data], ["damper", "analyze", data], ["drilloff", data],
+                 ["sieve", data], ["report", tmp_path, tmp_path / "out"]):
+        rc, out, err = _run(capsys, *argv, "--format", prof)
+        assert rc == 2 and "Traceback" not in err, argv
+        lines = err.strip().splitlines()
+        assert len(lines) == 1, (argv, err)
+        assert re.match(rf"bitrock \w+: error: {re.escape(str(prof))}: format profile: "
+                        rf"files\[1\]: columns\.0 = 'tiem_s': unknown quantity", lines[0]), err
+
+
+@needs_real
+def test_format_reaches_the_damper_command(capsys):
+    f = REAL_DATA / "actuator" / "mr_damper_utfsm" / "10mm1Hz1A.txt"
+    rc, out, err = _run(capsys, "damper", "analyze", f, "--json", "--format",
+                        PROFILES / "utfsm.toml")
+    assert rc == 0, err
+    doc = json.loads(out)
+    assert doc["failures"] == [] and len(doc["records"]) == 1
+
+
+def test_a_folder_profile_is_found_by_inspect(capsys, tmp_path):
+    d = tmp_path / "lab"
+    d.mkdir()
+    t = np.arange(400) / 200.0
+    (d / "run_7Hz.dat.txt").write_text("".join(
+        f"{a:.4f};{np.sin(2 * np.pi * 7 * a):.5f};{100 * np.cos(2 * np.pi * 7 * a):.3f}\n"
+        .replace(".", ",") for a in t))
+    (d / "bitrock-format.toml").write_text(
+        '[[files]]\nglob = "run_*.txt"\nkind = "actuator"\nheader = false\n'
+        'name_pattern = "run_{frequency_hz}Hz.dat.txt"\n'
+        '[files.columns]\n0 = "time_s"\n1 = "displacement_mm"\n2 = "force_N"\n')
+    rc, out, err = _run(capsys, "inspect", d, "--json")
+    assert rc == 0, err
+    doc = json.loads(out)
+    assert doc["failures"] == [] and [e["path"] for e in doc["records"]] == ["run_7Hz.dat.txt"]
+    e = doc["records"][0]
+    assert e["meta"]["frequency_hz"] == 7.0 and e["meta"]["sample_rate_hz"] == 200.0
+    assert e["format"] == "ssv" and e["rows"] == 400

@@ -74,6 +74,11 @@ def read_variables(raw: bytes, path: str) -> dict:
     return {k: v for k, v in out.items() if not k.startswith("__")}
 
 
+# What h5py raises on a damaged HDF5 file (the HDF5 C library's errors map to these).
+_H5_ERRORS = (OSError, ValueError, KeyError, TypeError, RuntimeError, IndexError,
+              AttributeError)
+
+
 def _read_v73(raw: bytes, path: str) -> dict:
     try:
         import h5py
@@ -82,14 +87,14 @@ def _read_v73(raw: bytes, path: str) -> dict:
                           "package h5py (pip install h5py)") from None
     try:
         f = h5py.File(io.BytesIO(raw), "r")
-    except (OSError, ValueError) as exc:
+    except _H5_ERRORS as exc:
         raise FormatError(path, f"unreadable MATLAB v7.3 (HDF5) file: {exc}") from None
     try:
         with f:
             return {k: _h5_value(f[k], f, path, k) for k in f.keys() if not k.startswith("#")}
     except FormatError:
         raise
-    except (OSError, ValueError, KeyError, TypeError) as exc:
+    except _H5_ERRORS as exc:
         raise FormatError(path, f"unreadable MATLAB v7.3 (HDF5) file: {type(exc).__name__}: "
                           f"{exc}") from None
 

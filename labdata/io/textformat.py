@@ -109,17 +109,25 @@ def sniff_delimiter(line: str, header: bool = True) -> str:
 
 def sniff_decimal(lines, sep: str) -> str:
     """``","`` when the data write decimals with a comma (and never with a point);
-    always ``"."`` for comma-separated files."""
-    if sep == ",":
-        return "."
-    comma = dot = False
-    for line in lines:
-        fields = line.split() if sep == "whitespace" else line.split(sep)
-        for f in fields:
-            f = f.strip()
-            comma = comma or bool(_COMMA_NUM.match(f))
-            dot = dot or bool(_DOT_NUM.search(f))
+    always ``"."`` for comma-separated files. See `decimal_marks`."""
+    comma, dot = decimal_marks(lines, sep)
     return "," if comma and not dot else "."
+
+
+def decimal_marks(lines, sep: str):
+    """First ``(index, cell)`` written with a decimal comma and with a decimal point
+    among ``lines`` (None where there is none); commas never count for ``sep=","``."""
+    comma = dot = None
+    for i, line in enumerate(lines):
+        for f in (line.split() if sep == "whitespace" else line.split(sep)):
+            f = f.strip()
+            if comma is None and sep != "," and _COMMA_NUM.match(f):
+                comma = (i, f)
+            if dot is None and _DOT_NUM.search(f):
+                dot = (i, f)
+        if comma is not None and dot is not None:
+            break
+    return comma, dot
 
 
 def _split_fields(line: str, sep: str) -> list[str]:
@@ -165,6 +173,7 @@ class TextTable:
     header_line: int
     line_of: object
     skipped: int = 0
+    trailing_separator: bool = False
 
     @property
     def format(self) -> str:
@@ -180,6 +189,8 @@ class TextTable:
             out["decimal"] = self.decimal
         if self.skipped:
             out["skipped_lines"] = self.skipped
+        if self.trailing_separator:
+            out["trailing_separator"] = True
         return out
 
 
@@ -227,12 +238,23 @@ def read_table(text: str, path: str, *, delimiter=None, decimal=None, header=Tru
     if header:
         names = parse_header(head, sep, path, first)
     n_before = (1 + skip_after_header) if header else 0
-    sample = [ln for ln in lines[n_before:n_before + 200] if ln.strip()]
     if decimal is None:
-        decimal = sniff_decimal(sample, sep)
+        sample = lines[n_before:n_before + 200]
+        comma, dot = decimal_marks(sample, sep)
+        if comma and dot:
+            raise FormatError(path, f"decimal marks: {comma[1]!r} on line "
+                              f"{first + n_before + comma[0]} but {dot[1]!r} on line "
+                              f"{first + n_before + dot[0]}; one file, one decimal mark (a "
+                              f"format profile can say decimal = ',' or '.')")
+        decimal = "," if comma else "."
     if sep == "," and decimal == ",":
         raise FormatError(path, "decimal mark ',' needs a delimiter other than ','")
     header_line = first if header else first - 1
+    trailing = header and sep != "whitespace" and _trailing_separator(lines[n_before:], sep,
+                                                                      len(names))
+    if trailing:  # every data row ends with one empty field more than the header names
+        lines = lines[:n_before] + [_drop_trailing(ln, sep) for ln in lines[n_before:]]
+        body = "\n".join(lines)
     try:
         df = pd.read_csv(io.StringIO(body), sep=r"\s+" if sep == "whitespace" else sep,
                          engine="c", header=0 if header else None, decimal=decimal,
@@ -246,9 +268,10 @@ def read_table(text: str, path: str, *, delimiter=None, decimal=None, header=Tru
                           line=line) from None
     except (pd.errors.EmptyDataError, UnicodeDecodeError, ValueError) as exc:
         raise FormatError(path, f"unreadable table: {exc}", line=first) from None
-    if not isinstance(df.index, pd.RangeIndex) or (names and df.shape[1] != len(names)):
+    if names is not None and (df.shape[1] != len(names) or _first_row_longer(
+            lines[n_before:], sep, len(names))):
         # pandas takes a first data row longer than the header as an index: refuse
-        raise FormatError(path, f"a data row has more fields than the {len(names or ())} "
+        raise FormatError(path, f"a data row has more fields than the {len(names)} "
                           f"column name(s) of the header: the extra values would be lost",
                           line=first + 1 + skip_after_header)
     if header:
@@ -273,7 +296,41 @@ def read_table(text: str, path: str, *, delimiter=None, decimal=None, header=Tru
         return None
 
     return TextTable(meta, meta_lines, comments, names, df, sep, decimal, header_line,
-                     line_of, skip_rows)
+                     line_of, skip_rows, bool(trailing))
+
+
+def _trailing_separator(lines, sep, n) -> bool:
+    """True when every non-blank data line ends with a separator that makes one empty
+    field more than the ``n`` header names (exports that end each row with a tab)."""
+    seen = False
+    for ln in lines:
+        s = ln.rstrip("\r")
+        if not s.strip():
+            continue
+        if not s.endswith(sep) or s.count(sep) != n:
+            return False
+        seen = True
+    return seen
+
+
+def _drop_trailing(line, sep):
+    cr = line.endswith("\r")
+    s = line[:-1] if cr else line
+    if s.endswith(sep):
+        s = s[:-1]
+    return s + ("\r" if cr else "")
+
+
+def _first_row_longer(lines, sep, n) -> bool:
+    """True when the first non-blank data line has more than ``n`` fields."""
+    import csv
+    for ln in lines:
+        if ln.strip():
+            ln = ln.rstrip("\r")
+            k = len(ln.split()) if sep == "whitespace" else len(next(csv.reader(
+                [ln], delimiter=sep, skipinitialspace=True)))
+            return k > n
+    return False
 
 
 def _check_short_rows_ws(df, lines, ncols, path, first_line):

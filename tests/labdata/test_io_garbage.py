@@ -69,3 +69,56 @@ def test_damaged_binary_formats(tmp_path_factory, cut, junk):
             reader(bad, qc=False)
         except (FormatError, UnitError):
             pass
+
+
+def _good_mat(version):
+    """A small actuator MAT file (v5 by scipy.io.savemat; v7.3 as MATLAB lays it out)."""
+    import numpy as np
+    import scipy.io
+    t = np.arange(300) / 100.0
+    var = {"time_s": t, "displacement_mm": np.sin(t), "force_N": 100 * np.cos(t),
+           "frequency_hz": 0.16}
+    if version == "v5":
+        buf = io.BytesIO()
+        scipy.io.savemat(buf, var)
+        return buf.getvalue()
+    import tempfile
+
+    from tests.labdata.test_io_matlab import _v73
+    with tempfile.TemporaryDirectory() as d:
+        p = _v73(Path(d) / "g.mat", var)
+        return p.read_bytes()
+
+
+GOOD_MAT = {}
+
+
+@pytest.mark.parametrize("version", ["v5", "v7.3"])
+@settings(max_examples=30, deadline=None)
+@given(data=st.data())
+def test_damaged_mat_files(version, data):
+    if version not in GOOD_MAT:
+        GOOD_MAT[version] = _good_mat(version)
+    raw = GOOD_MAT[version]
+    cut = data.draw(st.integers(0, len(raw)))
+    junk = data.draw(st.binary(min_size=1, max_size=40))
+    buf = io.BytesIO(_damage(raw, cut, junk) if data.draw(st.booleans()) else raw[:cut])
+    buf.name = "damaged.mat"
+    try:
+        read_actuator(buf, qc=False)
+    except (FormatError, UnitError):
+        pass
+
+
+@settings(max_examples=40, deadline=None)
+@given(text=st.text(alphabet=" \t\r\n;,.0123456789eE+-x#:", max_size=200))
+def test_random_headerless_text_through_a_profile(tmp_path_factory, text):
+    from labdata.io.profile import parse_profile
+    prof = parse_profile(b'[[files]]\nkind = "actuator"\nheader = false\n[files.columns]\n'
+                         b'0 = "time_s"\n1 = "displacement_mm"\n2 = "force_N"\n', "p.toml")
+    buf = io.BytesIO(text.encode())
+    buf.name = "fuzz.txt"
+    try:
+        read_actuator(buf, qc=True, profile=prof)
+    except (FormatError, UnitError):
+        pass

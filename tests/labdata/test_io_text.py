@@ -310,3 +310,81 @@ def test_empty_quantity_metadata_is_none():
     rec = read_actuator(io.StringIO("# preload_lbf:\ntime_s,displacement_mm,force_kN\n0,1,2\n"),
                         qc=False)
     assert rec.meta == {"preload_kn": None}
+
+
+# --- what real lab PCs write: separators, comma decimals, BOM, CRLF ----------------------
+
+def _lab_rows(n=300):
+    """time [s], displacement [mm], force [kN] as exact decimal strings (the reference)."""
+    t = [f"{i / 200:.3f}" for i in range(n)]
+    x = [f"{1.5 * np.sin(2 * np.pi * 7 * i / 200):.5f}" for i in range(n)]
+    f = [f"{15 + 0.5 * np.cos(2 * np.pi * 7 * i / 200):.5f}" for i in range(n)]
+    ref = np.array([[float(a), float(b), float(c)] for a, b, c in zip(t, x, f)])
+    return t, x, f, ref
+
+
+@pytest.mark.parametrize("sep, decimal, fmt", [
+    (";", ",", "ssv"),   # a European Excel export
+    (";", ".", "ssv"),
+    ("\t", ",", "tsv"),
+    ("\t", ".", "tsv"),
+    ("   ", ".", "wsv"),  # MATLAB save -ascii / Fortran columns
+    (" ", ",", "wsv"),
+])
+@pytest.mark.parametrize("bom, newline", [(b"", "\n"), (b"\xef\xbb\xbf", "\r\n")])
+def test_separators_decimal_marks_bom_and_crlf(sep, decimal, fmt, bom, newline):
+    t, x, f, ref = _lab_rows()
+    head = f"# element: spring{newline}# sample_rate_hz: 200{newline}"
+    names = sep.join(["time_s", "displacement_mm", "force_kN"])
+    rows = newline.join(sep.join(c.replace(".", decimal) for c in r) for r in zip(t, x, f))
+    raw = bom + (head + names + newline + rows + newline).encode()
+    buf = io.BytesIO(raw)
+    buf.name = "export.txt"
+    rec = read_actuator(buf)
+    np.testing.assert_array_equal(rec.data[["time_s", "displacement_mm", "force_kN"]]
+                                  .to_numpy(), ref)
+    assert rec.meta == {"element": "spring", "sample_rate_hz": 200.0}
+    assert rec.provenance["format"] == fmt
+    assert rec.provenance.get("decimal", ".") == decimal
+    assert list(rec.data.columns) == ["time_s", "displacement_mm", "force_kN"]
+
+
+def test_comma_decimal_mixed_with_points_is_refused_with_the_place():
+    text = "time_s;displacement_mm;force_kN\n0,0;1,5;2,5\n0,1;1.5;2,5\n"
+    with pytest.raises(FormatError, match=r"decimal marks: '0,0' on line 2 but '1\.5' on line "
+                                          r"3; one file, one decimal mark"):
+        read_actuator(io.StringIO(text))
+
+
+def test_first_data_row_longer_than_the_header_is_refused_not_shifted():
+    # pandas silently took the extra first field as a row index and shifted every column
+    text = "time_s,displacement_mm,force_kN\n0,1,2,3\n1,2,3,4\n2,3,4,5\n"
+    with pytest.raises(FormatError, match=r"line 2: a data row has more fields than the 3 "
+                                          r"column name\(s\).*would be lost"):
+        read_actuator(io.StringIO(text))
+
+
+def test_whitespace_short_row_is_a_truncation_with_its_line():
+    text = "time_s displacement_mm force_kN\n0 1 2\n0.1 1 2\n0.2 1\n0.3 1 2\n"
+    with pytest.raises(FormatError, match=r"line 4: row has 2 field\(s\), the first row has 3"):
+        read_actuator(io.StringIO(text))
+
+
+def test_headerless_file_says_to_use_a_profile():
+    with pytest.raises(FormatError, match=r"line 2: the first row after the metadata holds "
+                                          r"numbers.*headerless file.*format profile"):
+        read_actuator(io.StringIO("# rings: 2\n0.0  1.0  2.0\n0.1  1.1  2.1\n"))
+
+
+@pytest.mark.parametrize("sep", ["\t", ",", ";"])
+def test_a_separator_ending_every_row_is_not_a_column(sep):
+    t, x, f, ref = _lab_rows(50)
+    names = sep.join(["time_s", "displacement_mm", "force_kN"])
+    rows = "".join(sep.join(r) + sep + "\r\n" for r in zip(t, x, f))
+    rec = read_actuator(io.StringIO(names + "\r\n" + rows))
+    np.testing.assert_array_equal(rec.data.to_numpy(), ref)
+    assert rec.provenance["trailing_separator"] is True
+    # one row with a real extra value is still refused
+    bad = rows.replace(f"{sep}\r\n", f"{sep}9\r\n", 1)
+    with pytest.raises(FormatError, match=r"line 2: a data row has more fields"):
+        read_actuator(io.StringIO(names + "\r\n" + bad))
