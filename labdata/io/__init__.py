@@ -1,11 +1,15 @@
 """Readers and writers of the lab's files: one module per format.
 
-- `labdata.io.textformat` -- ``# key: value`` metadata + CSV, every kind;
+- `labdata.io.textformat` -- ``# key: value`` metadata + CSV, every kind (also ``;``,
+  tab and whitespace separators, comma decimals, BOM, CRLF);
 - `labdata.io.lvm` -- LabVIEW Measurement files (actuator);
 - `labdata.io.tdms` -- NI TDMS via npTDMS (actuator);
 - `labdata.io.las` -- LAS 2.0 via lasio (drill-off logs);
 - `labdata.io.excel` -- Excel sheets via openpyxl (sieve results);
-- `labdata.io.miniseed` -- AE hits, any obspy format except PICKLE, + JSON side-car.
+- `labdata.io.miniseed` -- AE hits, any obspy format except PICKLE, + JSON side-car;
+- `labdata.io.matlab` -- MATLAB ``.mat`` v5 (scipy.io.loadmat) and v7.3 (h5py);
+- `labdata.io.profile` -- format profiles (``bitrock-format.toml``, ``--format FILE``):
+  column maps for headerless or foreign-named files, metadata from file names.
 
 Every reader returns a typed record (`labdata.records`) with canonical columns and
 units, typed metadata, provenance and QC flags (`labdata.qc.check`, skipped with
@@ -37,6 +41,8 @@ from .assemble import LOADER_VERSION, UnitFormatError
 from .excel import read_sieve_xlsx, write_sieve_xlsx
 from .las import read_las, write_las
 from .lvm import read_lvm, write_lvm
+from .matlab import read_mat
+from .profile import FormatProfile, load_profile, use_profile
 from .readers import detect_kind, load, read_actuator, read_ae, read_drilloff, read_sieve
 from .tdms import read_tdms, write_tdms
 from .textformat import read_text, write_text
@@ -46,4 +52,4 @@ __all__ = ["read_actuator", "read_drilloff", "read_sieve", "read_ae", "load", "d
            "write_actuator", "write_drilloff", "write_sieve", "write_ae", "read_text",
            "write_text", "read_lvm", "write_lvm", "read_tdms", "write_tdms", "read_las",
            "write_las", "read_sieve_xlsx", "write_sieve_xlsx", "LOADER_VERSION",
-           "UnitFormatError"]
+           "UnitFormatError", "read_mat", "load_profile", "use_profile", "FormatProfile"]

@@ -63,8 +63,9 @@ Keys of an entry (`ENTRY_KEYS`):
     As in the example.
 
 Entries are tried in order; the first whose ``glob`` matches the file's name is used
-(no ``glob``: every file). A file no entry matches is read as if there were no
-profile. Metadata come from the profile's ``meta``, the name pattern and the file
+(no ``glob``: every file). Files in formats that name their own channels and units
+(LVM, TDMS, LAS, Excel, ODS, waveforms: `SELF_DESCRIBING`) are claimed only by an entry
+that gives ``format``. A file no entry matches is read as if there were no profile. Metadata come from the profile's ``meta``, the name pattern and the file
 itself; a key given twice with different values is an error (equal values agree).
 
 The actuator record kind: what the file does not say is derived where the data allow
@@ -103,6 +104,11 @@ ENTRY_KEYS = ("name", "description", "glob", "kind", "format", "delimiter", "dec
 PROFILE_KINDS = ("actuator", "drilloff", "sieve")
 FORMATS = ("text", "mat")
 MAT_SUFFIXES = (".mat",)
+# Formats that name their own channels and units: an entry claims such a file only when
+# it says ``format`` explicitly (a glob-less entry must not re-read a folder's LVM files).
+SELF_DESCRIBING = (".lvm", ".tdms", ".tdms_index", ".las", ".xlsx", ".xlsm", ".ods", ".json",
+                   ".toml", ".mseed", ".miniseed", ".msd", ".sac", ".segy", ".sgy", ".su",
+                   ".gse2", ".seg2", ".pridb", ".tradb")
 # Actuator metadata an analysis wants but can estimate: unknown, with a QC note.
 ACTUATOR_OPTIONAL_META = ("frequency_hz", "amplitude_mm", "preload_kn")
 
@@ -229,6 +235,8 @@ class FileEntry:
 
     def matches(self, path) -> bool:
         p = PurePath(str(path))
+        if self.format is None and p.suffix.lower() in SELF_DESCRIBING:
+            return False
         for g in self.globs:
             if ("/" in g and p.match(g)) or fnmatch.fnmatchcase(p.name, g):
                 return True

@@ -278,3 +278,16 @@ def test_extra_column_outside_the_nomenclature(tmp_path):
                                        '2 = { column = "coil_signal_V", extra = true }'))
     rec = read_actuator(f, profile=prof)
     np.testing.assert_allclose(rec.data["coil_signal_V"], arr[:, 2], rtol=1e-15)
+
+
+def test_a_globless_entry_leaves_self_describing_formats_alone(tmp_path):
+    import shutil
+    from pathlib import Path
+    data = Path(__file__).resolve().parents[1] / "data"
+    shutil.copy(data / "labview_comma_2seg.lvm", tmp_path / "rig.lvm")
+    shutil.copy(data / "drilloff_time.las", tmp_path / "log.las")
+    f, arr, _ = _case(tmp_path, "2mm5Hz0A.txt")
+    (tmp_path / PROFILE_NAME).write_text(UTFSM_LIKE.replace('glob = "*mm*Hz*A.txt"\n', ""))
+    assert load(tmp_path / "rig.lvm").provenance["format"] == "lvm"
+    assert load(tmp_path / "log.las").kind == "drilloff"
+    assert load(f).meta["current_a"] == 0.0
