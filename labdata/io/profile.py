@@ -277,6 +277,17 @@ def _check_type(value, types, profile, label, key, what):
     return value
 
 
+def _choice(merged, key, allowed, profile, label):
+    """``merged[key]`` if it is one of ``allowed`` (None when absent)."""
+    if key not in merged:
+        return None
+    v = merged[key]
+    if not isinstance(v, str) or v not in allowed:
+        raise _err(profile, label, f"{key} must be one of {', '.join(map(repr, allowed))}, "
+                                   f"got {v!r}")
+    return v
+
+
 def _meta_value(v, profile, label, key):
     import datetime as _dt
     if isinstance(v, (_dt.date, _dt.time, _dt.datetime)):
@@ -347,29 +358,13 @@ def _entry(raw: dict, defaults: dict, number: int, profile: str, sha=None) -> Fi
             raise _err(profile, label, f"glob must be a file-name pattern or a list of them, "
                                        f"got {g!r}")
         e.globs = tuple(globs)
-    if "kind" in merged:
-        e.kind = merged["kind"]
-        if e.kind not in PROFILE_KINDS:
-            raise _err(profile, label, f"kind must be one of {', '.join(PROFILE_KINDS)}, got "
-                                       f"{e.kind!r}")
-    if "format" in merged:
-        e.format = merged["format"]
-        if e.format not in FORMATS:
-            raise _err(profile, label, f"format must be one of {', '.join(FORMATS)}, got "
-                                       f"{e.format!r}")
     from .textformat import DELIMITERS
-    if "delimiter" in merged:
-        e.delimiter = merged["delimiter"]
-        if e.delimiter not in DELIMITERS:
-            raise _err(profile, label, f"delimiter must be one of "
-                                       f"{', '.join(repr(d) for d in DELIMITERS)}, got "
-                                       f"{e.delimiter!r}")
-    if "decimal" in merged:
-        e.decimal = merged["decimal"]
-        if e.decimal not in (".", ","):
-            raise _err(profile, label, f"decimal must be '.' or ',', got {e.decimal!r}")
-        if e.decimal == "," and e.delimiter == ",":
-            raise _err(profile, label, "decimal ',' needs a delimiter other than ','")
+    e.kind = _choice(merged, "kind", PROFILE_KINDS, profile, label)
+    e.format = _choice(merged, "format", FORMATS, profile, label)
+    e.delimiter = _choice(merged, "delimiter", tuple(DELIMITERS), profile, label)
+    e.decimal = _choice(merged, "decimal", (".", ","), profile, label)
+    if e.decimal == "," and DELIMITERS.get(e.delimiter) == ",":
+        raise _err(profile, label, "decimal ',' needs a delimiter other than ','")
     if "header" in merged:
         e.header = _check_type(merged["header"], (bool,), profile, label, "header",
                                "true or false")

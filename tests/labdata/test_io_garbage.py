@@ -122,3 +122,33 @@ def test_random_headerless_text_through_a_profile(tmp_path_factory, text):
         read_actuator(buf, qc=True, profile=prof)
     except (FormatError, UnitError):
         pass
+
+
+_TOML_VALUES = (st.integers(-3, 5) | st.booleans() | st.floats(-10, 10, allow_nan=False)
+                | st.text(alphabet="abx_{}:*.0123456789 ,;\t", max_size=12)
+                | st.lists(st.text(alphabet="ab*.", max_size=4), max_size=3))
+
+
+def _toml_value(v):
+    import json
+    if isinstance(v, dict):
+        return "{ " + ", ".join(f"{json.dumps(k)} = {_toml_value(x)}" for k, x in v.items()) \
+            + " }"
+    return json.dumps(v)
+
+
+@settings(max_examples=60, deadline=None)
+@given(entry=st.dictionaries(
+    st.sampled_from(("name", "glob", "kind", "format", "delimiter", "decimal", "header",
+                     "skip_rows", "name_pattern", "columns", "meta", "meta_variables",
+                     "bogus")),
+    _TOML_VALUES | st.dictionaries(st.text(alphabet="0123abT_x[]:,.", min_size=1,
+                                           max_size=6), _TOML_VALUES, max_size=3),
+    max_size=6))
+def test_random_profiles_are_a_profile_error_or_a_profile(entry):
+    from labdata.io.profile import parse_profile
+    text = "[[files]]\n" + "".join(f"{k} = {_toml_value(v)}\n" for k, v in entry.items())
+    try:
+        parse_profile(text.encode(), "fuzz.toml")
+    except FormatError as exc:
+        assert str(exc).startswith("fuzz.toml: format profile: "), str(exc)

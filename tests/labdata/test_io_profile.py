@@ -225,7 +225,7 @@ def test_errors_found_when_a_file_is_read(tmp_path, name, profile, reader, patte
     (UTFSM_LIKE.replace('header = false', 'headr = false'),
      r"files\[1\] \('rig'\): unknown key\(s\) 'headr' \(allowed: name, "),
     (UTFSM_LIKE.replace('kind = "actuator"', 'kind = "damper"'),
-     r"kind must be one of actuator, drilloff, sieve, got 'damper'"),
+     r"kind must be one of .actuator., .drilloff., .sieve., got .damper."),
     (UTFSM_LIKE.replace('delimiter = "whitespace"', 'delimiter = "|"'),
      r"delimiter must be one of"),
     (UTFSM_LIKE.replace('header = false', 'header = "no"'),
