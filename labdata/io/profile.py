@@ -39,8 +39,9 @@ Example (the UTFSM MR-damper tests: headerless t, x, v, F; conditions in the nam
 Keys of an entry (`ENTRY_KEYS`):
 
 ``columns``
-    ``key = "quantity_unit"``: the key is a 0-based column index, a header name, or
-    for a MATLAB file a variable expression (``Tout``, ``x_F[:,1]``, ``s.data.F``;
+    ``key = "quantity_unit"``: the key is a 0-based column index (digits are always an
+    index, also for a header of channel numbers), a header name, or for a MATLAB file a
+    variable expression (``Tout``, ``x_F[:,1]``, ``s.data.F``;
     `labdata.io.matlab.resolve`). The value must name a known quantity and a unit of
     its dimension (`labdata.nomenclature.QUANTITIES`); a column outside the
     nomenclature is written ``{column = "coil_current_A", extra = true}`` and kept
@@ -58,8 +59,11 @@ Keys of an entry (`ENTRY_KEYS`):
 ``meta_variables``
     MATLAB only: ``key = "expression"`` takes a metadata value from a scalar or text
     variable.
-``kind``, ``format``, ``delimiter``, ``decimal``, ``header``, ``skip_rows``,
-``skip_after_header``, ``glob``, ``name``, ``description``
+``header``
+    ``false``: no header row; ``true``: the first row names the columns, even when the
+    names are numbers; absent: a first row of numbers is data.
+``kind``, ``format``, ``delimiter``, ``decimal``, ``skip_rows``, ``skip_after_header``,
+``glob``, ``name``, ``description``
     As in the example.
 
 Entries are tried in order; the first whose ``glob`` matches the file's name is used
@@ -663,7 +667,8 @@ def _text_table(raw, path, entry):
         header = not (fields and all(_NUMBER.match(f) for f in fields))
     tab = read_table(text, path, delimiter=entry.delimiter, decimal=entry.decimal,
                      header=header, skip_rows=entry.skip_rows,
-                     skip_after_header=entry.skip_after_header if header else 0)
+                     skip_after_header=entry.skip_after_header if header else 0,
+                     numeric_names_ok=entry.header is True)
     df = tab.df
     ncols = df.shape[1]
     names = tab.names

@@ -134,13 +134,15 @@ def _split_fields(line: str, sep: str) -> list[str]:
     return line.split() if sep == "whitespace" else [h.strip() for h in line.split(sep)]
 
 
-def parse_header(head: str, sep: str, path: str, line: int) -> list[str]:
-    """Column names of header row ``head``; empty, duplicate or numeric-only names (a
-    headerless file) are a FormatError."""
+def parse_header(head: str, sep: str, path: str, line: int,
+                 numeric_names_ok: bool = False) -> list[str]:
+    """Column names of header row ``head``; empty, duplicate or (unless
+    ``numeric_names_ok``: a profile says there is a header) numeric-only names, the mark
+    of a headerless file, are a FormatError."""
     names = _split_fields(head, sep)
     if any(not h for h in names):
         raise FormatError(path, f"empty column name in the header ({head!r})", line=line)
-    if all(_NUMBER.match(h) for h in names):
+    if not numeric_names_ok and all(_NUMBER.match(h) for h in names):
         raise FormatError(path, f"the first row after the metadata holds numbers, not "
                           f"column names ({head.strip()[:60]!r}): a headerless file; say "
                           f"what its columns hold in a format profile "
@@ -205,7 +207,7 @@ def _drop_lines(text: str, n: int, path: str) -> str:
 
 
 def read_table(text: str, path: str, *, delimiter=None, decimal=None, header=True,
-               skip_rows=0, skip_after_header=0) -> TextTable:
+               skip_rows=0, skip_after_header=0, numeric_names_ok=False) -> TextTable:
     """Split decoded text into `TextTable` (metadata lines, header, data).
 
     Parameters
@@ -222,6 +224,9 @@ def read_table(text: str, path: str, *, delimiter=None, decimal=None, header=Tru
         ``# key: value`` metadata lines.
     skip_after_header : int
         Lines between the header and the data (a units row).
+    numeric_names_ok : bool
+        Accept a header of numbers (channel numbers) instead of refusing it as the
+        first data row of a headerless file.
     """
     text = _drop_lines(text, skip_rows, path) if skip_rows else text
     meta, meta_lines, comments, first, body = _split(text, path)
@@ -236,7 +241,7 @@ def read_table(text: str, path: str, *, delimiter=None, decimal=None, header=Tru
     sep = DELIMITERS[delimiter] if delimiter is not None else sniff_delimiter(head, header)
     names = None
     if header:
-        names = parse_header(head, sep, path, first)
+        names = parse_header(head, sep, path, first, numeric_names_ok)
     n_before = (1 + skip_after_header) if header else 0
     if decimal is None:
         sample = lines[n_before:n_before + 200]

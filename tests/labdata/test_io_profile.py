@@ -291,3 +291,19 @@ def test_a_globless_entry_leaves_self_describing_formats_alone(tmp_path):
     assert load(tmp_path / "rig.lvm").provenance["format"] == "lvm"
     assert load(tmp_path / "log.las").kind == "drilloff"
     assert load(f).meta["current_a"] == 0.0
+
+
+def test_header_true_accepts_channel_numbers_and_skips_preamble_and_units_row(tmp_path):
+    f = tmp_path / "daq.txt"
+    rows = "".join(f"{i / 100:.2f}\t{np.sin(i / 10):.4f}\t{np.cos(i / 10):.4f}\n"
+                   for i in range(200))
+    f.write_text("DAQ export v2\nstation 4\n1\t2\t3\ns\tmm\tkN\n" + rows)
+    prof = tmp_path / "p.toml"
+    prof.write_text('[[files]]\nkind = "actuator"\nheader = true\nskip_rows = 2\n'
+                    'skip_after_header = 1\n[files.columns]\n0 = "time_s"\n'
+                    '1 = "displacement_mm"\n2 = "force_kN"\n')  # digits: always indices
+    ref = np.loadtxt(f, skiprows=4)
+    rec = read_actuator(f, profile=prof)
+    np.testing.assert_array_equal(rec.data[["time_s", "displacement_mm", "force_kN"]]
+                                  .to_numpy(), ref)
+    assert rec.provenance["skipped_lines"] == 2
