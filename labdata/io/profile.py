@@ -69,8 +69,9 @@ Keys of an entry (`ENTRY_KEYS`):
 Entries are tried in order; the first whose ``glob`` matches the file's name is used
 (no ``glob``: every file). Files in formats that name their own channels and units
 (LVM, TDMS, LAS, Excel, ODS, waveforms: `SELF_DESCRIBING`) are claimed only by an entry
-that gives ``format``. A file no entry matches is read as if there were no profile. Metadata come from the profile's ``meta``, the name pattern and the file
-itself; a key given twice with different values is an error (equal values agree).
+that gives ``format``. A file no entry matches is read as if there were no profile.
+Metadata come from the profile's ``meta``, the name pattern and the file itself; a key
+given twice with different values is an error (equal values agree).
 
 The actuator record kind: what the file does not say is derived where the data allow
 (``sample_rate_hz`` = 1 / the median step of the time column, listed in
@@ -653,21 +654,11 @@ def _same(a, b):
 
 def _text_table(raw, path, entry):
     from .assemble import text_of
-    from .textformat import _NUMBER, _split, _split_fields, read_table, sniff_delimiter
+    from .textformat import read_table
     text = text_of(raw, path)
-    header = entry.header
-    if header is None:  # sniff: a first row of numbers is data
-        from .textformat import _drop_lines
-        body = _split(_drop_lines(text, entry.skip_rows, path) if entry.skip_rows else text,
-                      path)[4]
-        first = body.split("\n", 1)[0].rstrip("\r")
-        sep = entry.delimiter or sniff_delimiter(first, header=False)
-        from .textformat import DELIMITERS
-        fields = _split_fields(first, DELIMITERS.get(sep, sep))
-        header = not (fields and all(_NUMBER.match(f) for f in fields))
     tab = read_table(text, path, delimiter=entry.delimiter, decimal=entry.decimal,
-                     header=header, skip_rows=entry.skip_rows,
-                     skip_after_header=entry.skip_after_header if header else 0,
+                     header=entry.header, skip_rows=entry.skip_rows,
+                     skip_after_header=entry.skip_after_header,
                      numeric_names_ok=entry.header is True)
     df = tab.df
     ncols = df.shape[1]

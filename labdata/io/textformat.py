@@ -217,8 +217,9 @@ def read_table(text: str, path: str, *, delimiter=None, decimal=None, header=Tru
     decimal : {".", ","}, optional
         Decimal mark; sniffed from the data when None (``,`` only for files not
         separated by commas).
-    header : bool
-        False for a headerless file (columns numbered from 0).
+    header : bool or None
+        False for a headerless file (columns numbered from 0); None: sniffed, a first
+        row of numbers is data.
     skip_rows : int
         Lines ignored at the top of the file (a vendor preamble), before any
         ``# key: value`` metadata lines.
@@ -238,6 +239,10 @@ def read_table(text: str, path: str, *, delimiter=None, decimal=None, header=Tru
     first += skip_rows
     lines = body.split("\n")
     head = lines[0].rstrip("\r")
+    if header is None:  # a first row of numbers is data
+        fields = _split_fields(head, DELIMITERS[delimiter] if delimiter is not None
+                               else sniff_delimiter(head, header=False))
+        header = not (fields and all(_NUMBER.match(f) for f in fields))
     sep = DELIMITERS[delimiter] if delimiter is not None else sniff_delimiter(head, header)
     names = None
     if header:
