@@ -99,7 +99,8 @@ from ..errors import FormatError, UnitError
 
 __all__ = ["PROFILE_NAME", "ENTRY_KEYS", "FormatProfile", "FileEntry", "NamePattern",
            "load_profile", "find_profile", "profile_for", "entry_for", "use_profile",
-           "active_profile", "read_with_entry", "finish_record", "ACTUATOR_OPTIONAL_META"]
+           "active_profile", "read_with_entry", "finish_record", "ACTUATOR_OPTIONAL_META",
+           "ProfileError", "parse_profile", "SELF_DESCRIBING"]
 
 PROFILE_NAME = "bitrock-format.toml"
 TOP_KEYS = ("version", "description", "defaults", "files")
@@ -601,6 +602,7 @@ def read_with_entry(source, entry: FileEntry, kind: str | None = None, qc: bool 
     name = PurePath(path).name
     sources = [("profile", _canonical(entry.meta, want or "", entry.profile, entry.label,
                                       "meta"))]
+    vals = None
     if entry.pattern is not None:
         vals = entry.pattern.values(name)
         if vals is None:
@@ -626,6 +628,7 @@ def read_with_entry(source, entry: FileEntry, kind: str | None = None, qc: bool 
             "profile_columns": {c.source: c.target for c in entry.columns}}
     if entry.pattern is not None:
         prov["name_pattern"] = entry.pattern.text
+        prov["name_fields"] = vals  # as read from the name, original keys
     prov.update(extra)
     from .assemble import build_record
     rec = build_record(want, df, meta, path, fmt_label, raw, line_of=line_of,

@@ -278,8 +278,13 @@ def read_table(text: str, path: str, *, delimiter=None, decimal=None, header=Tru
                           line=line) from None
     except (pd.errors.EmptyDataError, UnicodeDecodeError, ValueError) as exc:
         raise FormatError(path, f"unreadable table: {exc}", line=first) from None
-    if names is not None and (df.shape[1] != len(names) or _first_row_longer(
-            lines[n_before:], sep, len(names))):
+    if names is not None and df.shape[1] != len(names):
+        # the table parser split the header differently (a lone carriage return or a
+        # quote inside the header row): refuse rather than mislabel the columns
+        raise FormatError(path, f"the header row has {len(names)} fields but the table "
+                          f"parser read {df.shape[1]} (a stray carriage return or quote "
+                          f"in {head!r}?)", line=first)
+    if names is not None and _first_row_longer(lines[n_before:], sep, len(names)):
         # pandas takes a first data row longer than the header as an index: refuse
         raise FormatError(path, f"a data row has more fields than the {len(names)} "
                           f"column name(s) of the header: the extra values would be lost",

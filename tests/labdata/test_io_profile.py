@@ -74,6 +74,8 @@ def test_headerless_file_through_a_profile_values_units_and_name_metadata(tmp_pa
     assert rec.meta["sample_rate_hz"] == pytest.approx(FS, rel=1e-9)
     assert rec.provenance["derived"] == {"sample_rate_hz": "1 / median step of time_s"}
     assert rec.provenance["meta_sources"]["current_a"] == "file name"
+    assert rec.provenance["name_fields"] == {"amplitude_mm": 2.0, "frequency_hz": 4.0,
+                                             "current_A": 0.25}
     assert rec.provenance["original_units"]["force_N"] == "N"
     assert rec.provenance["profile"]["entry"] == "files[1] ('rig')"
     # frequency and amplitude are given; the preload is not: a QC note, not a refusal
