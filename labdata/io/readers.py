@@ -127,7 +127,7 @@ def read_sieve(source, qc: bool = True, profile=None):
     if entry is not None:
         return read_with_entry(source, entry, "sieve", qc=qc)
     sfx = _suffix(source)
-    if sfx in (".xlsx", ".xlsm", ".ods"):  # .ods: the sieve helper's branch reads it
+    if sfx in (".xlsx", ".xlsm", ".ods"):
         return read_sieve_xlsx(source, qc=qc)
     if sfx in MAT_SUFFIXES:
         return read_mat(source, "sieve", qc=qc)
