@@ -398,8 +398,9 @@ def test_a_bad_profile_is_one_line_without_traceback(capsys, tmp_path):
     data.write_text("0 1 2 3\n0.01 1 2 3\n")
     prof = tmp_path / "bad.toml"
     prof.write_text('[[files]]\nkind = "actuator"\n[files.columns]\n0 = "tiem_s"\n')
-    for argv in (["inspect", data], ["damper", "analyze", data], ["drilloff", data],
-                 ["sieve", data], ["report", tmp_path, tmp_path / "out"]):
+    for argv in (["inspect", data], ["damper", "analyze", data], ["damper", "surface", data],
+                 ["drilloff", data], ["sieve", data], ["acoustic", data], ["loop", tmp_path],
+                 ["report", tmp_path, tmp_path / "out"]):
         rc, out, err = _run(capsys, *argv, "--format", prof)
         assert rc == 2 and "Traceback" not in err, argv
         lines = err.strip().splitlines()
