@@ -21,6 +21,7 @@ holds. ``profile=False`` reads without any profile.
 """
 from __future__ import annotations
 
+from contextlib import contextmanager
 from pathlib import Path, PurePath
 
 from ..errors import FormatError
@@ -30,7 +31,7 @@ from .las import is_las, read_las
 from .lvm import is_lvm, read_lvm
 from .matlab import is_mat, read_mat
 from .miniseed import read_ae
-from .profile import entry_for, read_with_entry
+from .profile import entry_for, profile_for, read_with_entry
 from .tdms import is_tdms, read_tdms
 from .textformat import parse_text
 
@@ -78,6 +79,11 @@ def read_actuator(source, qc: bool = True, profile=None):
     entry = entry_for(source, profile)
     if entry is not None:
         return read_with_entry(source, entry, "actuator", qc=qc)
+    with _unmatched_hint(source, profile):
+        return _read_actuator(source, qc)
+
+
+def _read_actuator(source, qc):
     sfx = _suffix(source)
     if sfx == ".lvm":
         return read_lvm(source, qc=qc)
@@ -222,9 +228,27 @@ def load(path, qc: bool = True, profile=None):
     entry = entry_for(path, profile)
     if entry is not None:
         return read_with_entry(path, entry, qc=qc)
-    if Path(path).suffix.lower() in MAT_SUFFIXES:
-        return read_mat(path, qc=qc)
-    kind = detect_kind(path, profile=False)
-    if kind == "ae":
-        return read_ae(path, qc=qc)
-    return _READERS[kind](path, qc=qc, profile=False)
+    with _unmatched_hint(path, profile):
+        if Path(path).suffix.lower() in MAT_SUFFIXES:
+            return read_mat(path, qc=qc)
+        kind = detect_kind(path, profile=False)
+        if kind == "ae":
+            return read_ae(path, qc=qc)
+        return _READERS[kind](path, qc=qc, profile=False)
+
+
+@contextmanager
+def _unmatched_hint(source, profile):
+    """A file a format profile applies to but no entry of it matches, and that fails to
+    load: the error says so (the user may have expected the profile to map it)."""
+    try:
+        yield
+    except FormatError as exc:
+        prof = profile_for(source, profile) if profile is not False else None
+        if prof is None or exc.path is None:
+            raise
+        name = PurePath(str(getattr(source, "name", source))).name
+        globs = "; ".join(f"{e.label}: {', '.join(e.globs)}" for e in prof.entries)
+        raise type(exc)(exc.path, f"{exc.problem} [the format profile {prof.path} has no "
+                        f"entry for {name!r}; its globs: {globs}]", line=exc.line,
+                        channel=exc.channel) from None

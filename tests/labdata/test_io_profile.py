@@ -309,3 +309,14 @@ def test_header_true_accepts_channel_numbers_and_skips_preamble_and_units_row(tm
     np.testing.assert_array_equal(rec.data[["time_s", "displacement_mm", "force_kN"]]
                                   .to_numpy(), ref)
     assert rec.provenance["skipped_lines"] == 2
+
+
+def test_a_file_the_profile_does_not_map_says_so_when_it_fails(tmp_path):
+    f, arr, prof = _case(tmp_path, "run_a.txt")  # the glob *mm*Hz*A.txt misses it
+    with pytest.raises(FormatError, match=r"run_a\.txt, line 1: the first row after the "
+                                          r"metadata holds numbers.*\[the format profile "
+                                          r"\S*p\.toml has no entry for 'run_a\.txt'; its "
+                                          r"globs: files\[1\] \('rig'\): \*mm\*Hz\*A\.txt\]"):
+        read_actuator(f, profile=prof)
+    with use_profile(prof), pytest.raises(FormatError, match=r"has no entry for 'run_a\.txt'"):
+        load(f)
