@@ -30,6 +30,10 @@ Rules shared by all formats (`labdata.io.assemble`, `labdata.io.naming`):
   quantities are floats in canonical units; ``rings`` and ``cutters`` must be integers.
 - **Missing values** (empty fields) are NaN, never dropped; QC flags them.
 - **Consistency.** ``sample_rate_hz`` must agree with the time column within 1 %.
+- **Format profiles** (`labdata.io.profile`): a file that does not name its columns is
+  read through ``bitrock-format.toml`` (beside it or in a folder above), ``--format
+  FILE`` on the command line or ``profile=``; what it leaves unsaid is derived from the
+  data where possible (``sample_rate_hz``) or left unknown with a QC note.
 - **Provenance** (``record.provenance``): ``sha256``, ``format``, ``loader`` (version),
   ``original_columns``, ``original_units``, ``column_map``, ``meta_map``, ``bytes``, plus
   format details (``lvm_header``, ``tdms_group``, ``las_well``, ``sheet``, ``sidecar``...).
