@@ -39,7 +39,8 @@ JSON output (--json; keys sorted, NaN as null, every key always present):
     kind              "actuator" | "drilloff" | "sieve" | "ae"
     path              file path (relative to PATH for a folder)
     name              record name (run / sample metadata, else the file stem)
-    format            file format (csv, tdms, lvm, las, xlsx, mseed, ...)
+    format            file format (csv; ssv, tsv, wsv: ";", tab, blank separated;
+                      tdms, lvm, las, xlsx, mat, mat73 (MATLAB v7.3), mseed, ...)
     sha256            SHA-256 of the file
     meta              metadata, canonical keys with units (frequency_hz, wob_kn ...);
                       AE per-trace lists (record_start_ns, record_ids) are left out
