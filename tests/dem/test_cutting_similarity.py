@@ -14,8 +14,11 @@ rounding differs between machines), so the force history must agree bit for bit.
 claim is exact, not a tolerance: the cut is chaotic from the first contact (a 2^-50
 relative change of the initial velocities moves the force by 0.1 % at the first contact
 sample and the mean Fs by 10-37 % over the cut), so no tolerance over the run would test
-the similarity, and a single differing rounding anywhere fails this test. A bond with a fixed fracture energy G has a length of
-its own (G E / sigma^2) and must not be similar.
+the similarity, and a single differing rounding anywhere fails this test.
+
+A bond with a fixed fracture energy G has a length of its own (G E / sigma^2) and must
+not be similar: its softening ratio halves when the bond doubles (exact, tested on the
+built bonds); the cut itself differs only in a several-seed mean (slow test).
 """
 import dataclasses
 import math
@@ -45,13 +48,13 @@ def _material(kind):
     return mat
 
 
-def _cut(mat, s, cleaning=True, pressure_Pa=5e6):
+def _cut(mat, s, cleaning=True, pressure_Pa=5e6, seed=0):
     """A 3 mm x 5 mm block of the shipped graded specimen scaled by s, cut s x 0.3 mm
     deep over s x 2 mm (146 disks)."""
     sp = scaled_specimen(load_specimen("ledgerwood_graded_seed0"), s)
     st = build_state(sp, mat)
     st = st.subset((st.y_m > sp.height_m - 3e-3 * s) & (st.x_m < 5e-3 * s))
-    st.vx_m_s[:] = np.random.default_rng(0).normal(0.0, 1e-4, st.n)
+    st.vx_m_s[:] = np.random.default_rng(seed).normal(0.0, 1e-4, st.n)
     cl = Cleaning(1, zone_m=2.5e-3 * s, every_steps=200) if cleaning else None
     run = CuttingRun(st, mat.contact, dem.DampingParams(mat.local_damping),
                      Cutter(length_m=4e-3 * s, second="up", friction=0.5),
@@ -83,13 +86,35 @@ def test_scaled_cut_is_the_same_run_in_scaled_units(kind):
     assert kb["crack_events"] == ka["crack_events"]
 
 
-def test_fixed_fracture_energy_is_not_similar():
-    # measured: the scaled copy's mean Fs is 3.4 times the original's, not 2
+@pytest.mark.parametrize("kind, factor", [("fixed-G", 0.5), ("size-scaled", 1.0),
+                                          ("brittle", 1.0)])
+def test_fixed_fracture_energy_bonds_carry_a_length_of_their_own(kind, factor):
+    # Reference (hand derivation): kappa_f = 2 G kbn / sigma_c^2 with kbn = E / L, so a
+    # fixed G halves every bond's softening ratio when its length L doubles; the
+    # size-scaled bond stores one kappa_f for all, the brittle bond 0. Exact: kbn and
+    # the products scale by powers of 2 only.
+    mat = _material(kind)
+    k1, k2 = (build_state(scaled_specimen(load_specimen("ledgerwood_graded_seed0"), s),
+                          mat).bonds.softening_ratio for s in (1.0, 2.0))
+    assert k1.size == k2.size > 100
+    np.testing.assert_allclose(k2, factor * k1, rtol=1e-12, atol=0.0)
+    if kind == "fixed-G":
+        assert np.all(k1 > 1.0) and np.ptp(k1) > 0    # per-bond, from each bond's length
+
+
+@pytest.mark.slow
+def test_fixed_fracture_energy_cut_is_not_similar():
+    # The cut is chaotic (module docstring): one cut's scaled/original mean-force ratio
+    # ranged 1.91-3.79 over run seeds 0-4 (numpy 1.26/numba 0.59: 2.41, 1.91, 3.76, 3.19,
+    # 3.37; numpy 2.4/numba 0.68: 3.42, 3.79, 2.60, 2.36, 3.14), so a single cut cannot
+    # decide. The ratio of the 5-seed mean forces was 2.86 and 3.05; a similar model
+    # gives 2. The test asks for 15 % above 2 (the seed means' standard error is about
+    # 0.27, so 2.3 lies 2.4 of them below the measured ratios).
     mat = _material("fixed-G")
-    a, _ = _cut(mat, 1.0, cleaning=False, pressure_Pa=0.0)
-    b, _ = _cut(mat, 2.0, cleaning=False, pressure_Pa=0.0)
-    ratio = b.series["fx_N"].mean() / a.series["fx_N"].mean()
-    assert abs(ratio / 2.0 - 1.0) > 0.25, ratio
+    mean = {s: np.mean([_cut(mat, s, cleaning=False, pressure_Pa=0.0, seed=k)[0]
+                        .series["fx_N"].mean() for k in range(5)]) for s in (1.0, 2.0)}
+    ratio = mean[2.0] / mean[1.0]
+    assert ratio > 2.3, ratio
 
 
 def test_plateau_end_of_a_scaled_series_is_scaled():
