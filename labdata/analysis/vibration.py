@@ -10,6 +10,7 @@ from dataclasses import dataclass
 
 import numpy as np
 from scipy import signal
+from scipy.integrate import trapezoid  # np.trapezoid needs numpy >= 2.0
 
 from ..errors import InputError
 
@@ -119,8 +120,8 @@ def dominant_vibration(time_s, vibration_mm, fmin_Hz=0.5, fmax_Hz=None, nperseg=
         if den < 0:
             fk = f[k] + 0.5 * (a - c) / den * df
     lo, hi = max(k - 3, 0), min(k + 4, len(f))
-    power = np.trapezoid(p[lo:hi], f[lo:hi]) if hi - lo > 1 else p[k] * df
-    rms = np.sqrt(np.trapezoid(p[band], f[band]))
+    power = trapezoid(p[lo:hi], f[lo:hi]) if hi - lo > 1 else p[k] * df
+    rms = np.sqrt(trapezoid(p[band], f[band]))
     med = float(np.median(p[band]))
     ratio = float(p[k] / med) if med > 0 else float("inf")
     return DominantVibration(float(fk), float(np.sqrt(2.0 * power)), float(rms), ratio)

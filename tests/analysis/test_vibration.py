@@ -1,6 +1,7 @@
 """Welch spectrum: dominant frequency and amplitude of a known sinusoid."""
 import numpy as np
 import pytest
+from scipy.integrate import trapezoid
 
 from labdata.analysis.vibration import dominant_vibration, vibration_spectrum
 from labdata.errors import InputError
@@ -20,7 +21,7 @@ def test_psd_integrates_to_variance(rng):
     t = np.arange(0, 60, 0.01)
     x = rng.normal(0, 0.1, t.size)
     f, p = vibration_spectrum(t, x)
-    assert np.trapezoid(p, f) == pytest.approx(0.01, rel=0.1)
+    assert trapezoid(p, f) == pytest.approx(0.01, rel=0.1)
 
 
 def test_dropouts_are_bridged(rng):
