@@ -36,12 +36,18 @@ def test_stack_path_equals_obspy_trace_methods(rng):
     assert "divided by preamp gain" in ref[0].stats.processing[-1]
 
 
-def test_numba_filter_is_obspy_bandpass_bit_for_bit_and_not_sosfiltfilt(rng):
+def test_numba_filter_is_obspy_bandpass_and_not_sosfiltfilt(rng):
     x = rng.normal(size=(19, 3000))          # 19: not a multiple of the 16-trace block
     sos = bandpass_sos(50e3, 300e3, FS, 4)
     got = sos_zerophase_rows(sos, x)
-    ref = bandpass(x, 50e3, 300e3, FS, corners=4, zerophase=True, axis=-1)
-    np.testing.assert_array_equal(got, ref)
+    # obspy's filter row by row (its ``axis`` argument needs obspy >= 1.5). The kernel
+    # runs scipy.signal.sosfilt's recursion in the same order, and on the builds tested
+    # (scipy 1.11 and 1.17) it agrees bit for bit; a scipy build compiled with FMA
+    # contraction or another loop order may round differently, so the test allows
+    # round-off: 1e-12 of the signal's scale, far below any filter-design difference
+    # (the sosfiltfilt check below differs by more than 1e-3 of it).
+    ref = np.array([bandpass(row, 50e3, 300e3, FS, corners=4, zerophase=True) for row in x])
+    np.testing.assert_allclose(got, ref, rtol=0, atol=1e-12 * np.max(np.abs(ref)))
     np.testing.assert_allclose(got[3], zerophase_py(sos, x[3]), rtol=0, atol=1e-12)
     # sosfiltfilt pads and starts from steady state: a different result near the ends.
     ff = scipy.signal.sosfiltfilt(sos, x, axis=-1)
