@@ -27,7 +27,20 @@ the shipped dem/data/lab_sweep.csv; no constant fitted on INPUT unless
 --dem-calibrate names the DEM-to-bit level or benefit), 'poly8' (the
 thesis 8-term surface in x = amplitude_mm, y = frequency_hz) or a statsmodels
 formula right-hand side such as 'x + y + I(x**2)'. Default: rom for a campaign or
-a table with wob_kN, else poly8.
+a drill-off table (a WOB and a ROP column in any units), else poly8.
+
+Units: every column with a unit suffix is converted through labdata.units before
+any model sees it (wob_lbf -> wob_kN, rop_ft_per_h -> rop_m_per_h, bit_diameter_in
+-> bit_diameter_mm, cutter_diameter_in -> cutter_diameter_mm); --target may name
+the column as read (rop_ft_per_h). Every reported error is in the target's own
+unit as read (error_unit in the JSON). A drill-off table without compliance,
+ucs_mpa, bit_diameter_mm or rated_rpm is run with stated assumptions (a rigid
+string, placeholders that only rescale the fitted constant, the measured rpm).
+
+Candidates: the physical library, every numeric column (generic term) and every
+categorical column or metadata key (group effect, one offset per level, held out
+by whole runs), each labelled physical / design / calendar (drift or a change of
+set-up) / identifier; candidates collinear within the data are named together.
 
 --tool-law kc (rom): the tool factor is driven by the tool's measured K and C
 (columns tool_stiffness_N_m, tool_damping_N_s_m of INPUT and --calibration, or
@@ -38,7 +51,8 @@ elapsed_s, model (the final model's laws or formula), settings (alpha, min_gain,
 correction, n_folds, confidence), error_initial / error_final (held-out rmse, mae,
 max with *_ci bootstrap intervals, target units), iterations: each with
 iteration, effect (null = nothing passed), named ('A' or 'A or B' when the data
-cannot tell B from A), alternatives, kind, mechanism, change, p_value,
+cannot tell B from A), alternatives, confounded (collinear candidates), confounding
+(the sentence: what the design cannot separate and which experiment would), role, kind, mechanism, change, p_value,
 p_adjusted (Holm or BH), cv_gain (relative held-out RMSE reduction on the working
 scale), size (parameter, estimate, ci_low, ci_high), error_before, error_after,
 candidates (every candidate's q, f_stat, p_value, p_adjusted, cv_rmse_work,
@@ -98,10 +112,51 @@ def loop_report(path, target=None, model=None, candidates=None, calibration=None
     DEM-to-bit constants (``dem_scale``, ``tool_benefit``) fitted on INPUT before any
     effect is traced (`reports.validation.loop.loop_dem`).
     """
+    from .validation.loop import captured_warnings
+    messages = []
+    with captured_warnings(messages, "input"):
+        res, table = _loop_report(path, target, model, candidates, calibration, alpha,
+                                  min_gain, groups, seed, dem_sweep, tool_law, dem_law,
+                                  dem_calibrate, messages)
+    for m in messages:
+        if m not in res.messages:
+            res.messages.append(m)
+    return res, table
+
+
+def _loop_target(target, report, table, model):
+    """(loop column, column as read, unit as read, factor as-read/loop) of the target."""
+    from .validation.tables import unit_factor
+    if target is None:
+        if model in ("rom", "dem"):
+            target = "rop_m_per_h"
+        else:
+            raise InputError("--target is required with a formula or poly8 model "
+                             "(e.g. --target stiffness_kN_mm)")
+    col = next((r["column"] for r in report if r["original"] == target), target)
+    if col not in table.columns:
+        return col, target, None, 1.0
+    original, unit, f = unit_factor(report, col)
+    if f is None:
+        raise InputError(f"--target {target!r}: a unit with an offset ({unit}) cannot carry "
+                         "an error; give the column in an absolute unit")
+    return col, original, unit, 1.0 / f
+
+
+def _loop_report(path, target, model, candidates, calibration, alpha, min_gain, groups, seed,
+                 dem_sweep, tool_law, dem_law, dem_calibrate, messages):
     from .validation.loop import loop_dem, loop_drilloff, loop_surface
+    from .validation.tables import complete_rom_columns, is_drilloff_table, normalise_units
     table, kind = read_table_or_campaign(path)
+    table, report = normalise_units(table, str(path))
     if model is None:
-        model = "rom" if kind == "campaign" or "wob_kN" in table.columns else "poly8"
+        model = "rom" if kind == "campaign" or is_drilloff_table(table) else "poly8"
+    target, target_read, unit_read, factor = _loop_target(target, report, table, model)
+    if model == "rom" and not calibration and kind == "table":
+        table, notes = complete_rom_columns(table)
+        messages.extend(notes)
+    if groups is not None:
+        groups = next((r["column"] for r in report if r["original"] == groups), groups)
     kw = {"alpha": alpha, "min_gain": min_gain, "seed": seed}
     if groups is not None:
         if groups not in table.columns:
@@ -116,10 +171,11 @@ def loop_report(path, target=None, model=None, candidates=None, calibration=None
         if not Path(sweep).is_file():
             raise FileNotFoundError(f"{sweep}: no DEM sweep table (give --dem-sweep PATH, rows "
                                     "of 'bitrock dem sweep')")
-        res = loop_dem(table, sweep, candidates=candidates, target=target or "rop_m_per_h",
+        res = loop_dem(table, sweep, candidates=candidates, target=target,
                        law=dem_law, calibrate=tuple(dem_calibrate or ()), **kw)
     elif model == "rom":
-        cal = read_table_or_campaign(calibration)[0] if calibration else None
+        cal = (normalise_units(read_table_or_campaign(calibration)[0], str(calibration))[0]
+               if calibration else None)
         kc = None
         if tool_law == "kc" and dem_sweep:
             from .validation.dem_surrogate import read_dem_sweep, tool_kc_from_sweep
@@ -128,18 +184,24 @@ def loop_report(path, target=None, model=None, candidates=None, calibration=None
                 raise InputError(f"--tool-law kc: {dem_sweep} has no stiffness_N_m / "
                                  "damping_N_s_m columns")
         res = loop_drilloff(table, calibration=cal, candidates=candidates,
-                            target=target or "rop_m_per_h", tool_kc=kc, tool_law=tool_law,
+                            target=target, tool_kc=kc, tool_law=tool_law,
                             **kw)
     else:
-        if target is None:
-            raise InputError("--target is required with a formula or poly8 model "
-                             "(e.g. --target stiffness_kN_mm)")
         if calibration:
             raise InputError("--calibration applies to the rom model only")
         if model != "poly8" and not re.search(r"[A-Za-z_]", model):
             raise InputError(f"--model {model!r}: expected rom, dem, poly8 or a formula")
         res = loop_surface(table, target, rhs=model, candidates=candidates, **kw)
+    res.units = {"target": target_read, "unit": unit_read or _unit_label(target),
+                 "factor": factor, "model_target": target,
+                 "conversions": [r for r in report if r["column"] != r["original"]
+                                 or r["note"]]}
     return res, table
+
+
+def _unit_label(column):
+    from labdata.units import split_name
+    return split_name(str(column))[1] or f"{column} units"
 
 
 def _handler(args) -> int:

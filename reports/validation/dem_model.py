@@ -130,7 +130,7 @@ class DemRopModel(BitRockROM):
             cols.add("bhp_psi")
         for e in self.effects:
             cols.add(DEM_EFFECT_LAWS[e][1])
-        return cols | set(self.generic)
+        return cols | set(self.generic) | set(self.groups)
 
     def describe(self) -> list[str]:
         form = ("ln d = a_s + b_s ln W_c - c P" if self.surrogate.law == "power"
@@ -221,7 +221,7 @@ class DemRopModel(BitRockROM):
         parameters in `DemSurrogate.names`), by central differences at the Jacobian
         point (``jac_effects`` with ``jac_params``). [ln(m/h) per parameter unit]"""
         sur = self.surrogate
-        at = replace(self, effects=tuple(self.jac_effects), generic=(), gls=False)
+        at = replace(self, effects=tuple(self.jac_effects), generic=(), groups=(), gls=False)
         p = dict(self.jac_params)
         sub = {k: v for k, v in d.items() if k != "_cache"}
         jac = np.empty((len(d["wob_kN"]), len(sur.names)))

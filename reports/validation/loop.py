@@ -33,7 +33,18 @@ table of measured rows and a library of candidate effects, and iterates:
    (paired group bootstrap, one-sided at ``alpha``) is reported with it as an
    alternative (``Iteration.alternatives``): the data cannot tell the two
    mechanisms apart, and the loop says "A or B" instead of picking one;
-6. repeat until no candidate passes; then the loop says so plainly.
+6. candidates the data cannot tell apart (`confounded_sets`: |r| >= 0.95, a
+   variance-inflation factor >= 10, or the same partition of the rows) are
+   grouped before testing; a passing candidate is reported with its whole group
+   (``named: "year or back_rake_deg or cutter_diameter_mm"``), a sentence that
+   the design cannot separate them and which variable an experiment would have
+   to vary alone (``Iteration.confounding``), and its role (physical, design,
+   calendar/sequence: "drift or a change of set-up", identifier);
+7. repeat until no candidate passes; then the loop says so plainly.
+
+Warnings of the libraries underneath (statsmodels, numpy, scipy) are caught and
+turned into the loop's own messages (``LoopResult.messages``): what each means
+for the result; none reaches the terminal raw.
 
 Errors before and after each step are held-out (cross-validated) RMSE, MAE and
 maximum error in the target's units with group-bootstrap intervals. The
@@ -52,18 +63,19 @@ from scipy import stats
 
 from labdata.errors import BitrockError, InputError
 
-from .candidates import (DAMPER_EXCLUDE, DRILLING_EXCLUDE, Candidate, damper_candidates,
-                         dem_candidates, drilling_candidates, generic_candidates)
+from .candidates import (DAMPER_EXCLUDE, DRILLING_EXCLUDE, ROLES, Candidate, confounded_sets,
+                         damper_candidates, dem_candidates, drilling_candidates,
+                         generic_candidates)
 from .crossval import (ErrorSummary, bootstrap_errors, cv_predict, make_folds,
                        working_residual)
 from .formula import FormulaModel, named_formula
 from .residuals import residual_structure
 from .rom import BitRockROM
 
-__all__ = ["close_loop", "LoopResult", "Iteration", "loop_drilloff", "loop_dem", "loop_surface",
+__all__ = ["captured_warnings", "display_name", "close_loop", "LoopResult", "Iteration", "loop_drilloff", "loop_dem", "loop_surface",
            "nested_holdout_error", "SCORE_COLUMNS", "adjust_pvalues"]
 
-SCORE_COLUMNS = ("candidate", "kind", "applicable", "reason", "q", "f_stat", "p_value",
+SCORE_COLUMNS = ("candidate", "kind", "role", "confounded_with", "applicable", "reason", "q", "f_stat", "p_value",
                  "p_adjusted", "cv_rmse_work", "cv_gain", "cv_gain_low", "passed")
 
 # sizes in the physical form a reader expects (monotone maps of the fitted parameter)
@@ -94,18 +106,24 @@ class Iteration:
     structure: pd.DataFrame
     candidate: Candidate | None = None
     alternatives: list = field(default_factory=list)
+    confounded: list = field(default_factory=list)
+    confounding: str | None = None
+    role: str | None = None
 
     @property
     def named(self) -> str | None:
         """The effect as the loop names it: ``A`` or, when the data cannot tell them
-        apart, ``A or B``."""
+        apart (as good on held-out rows, or collinear within the data), ``A or B``
+        (column names without the ``generic:`` / ``group:`` prefix)."""
         if self.effect is None:
             return None
-        return " or ".join([self.effect] + list(self.alternatives))
+        names = [self.effect] + list(self.alternatives) + list(self.confounded)
+        return " or ".join(dict.fromkeys(display_name(n) for n in names))
 
     def to_dict(self) -> dict:
         return {"iteration": self.index, "effect": self.effect, "named": self.named,
-                "alternatives": list(self.alternatives), "kind": self.kind,
+                "alternatives": list(self.alternatives), "confounded": list(self.confounded),
+                "confounding": self.confounding, "role": self.role, "kind": self.kind,
                 "mechanism": self.mechanism, "change": self.change, "p_value": self.p_value,
                 "p_adjusted": self.p_adjusted, "cv_gain": self.cv_gain, "size": self.size,
                 "error_before": self.error_before.to_dict(),
@@ -129,6 +147,26 @@ class LoopResult:
     target: str
     elapsed_s: float
     settings: dict = field(default_factory=dict)
+    messages: list = field(default_factory=list)
+    units: dict = field(default_factory=dict)
+
+    @property
+    def report_unit(self) -> str:
+        """The unit every error is reported in: the target's own unit as read."""
+        return self.units.get("unit") or _unit_of(self.target) or f"{self.target} units"
+
+    @property
+    def report_factor(self) -> float:
+        """Reported error = factor x error in the model's units (1 when not converted)."""
+        return float(self.units.get("factor", 1.0))
+
+    def reported(self, err: ErrorSummary) -> dict:
+        """An error summary in the target's own unit (``unit`` included)."""
+        f = self.report_factor
+        d = err.to_dict()
+        out = {k: ([f * x for x in v] if isinstance(v, list) else f * v) for k, v in d.items()}
+        out["unit"] = self.report_unit
+        return out
 
     @property
     def found(self) -> list:
@@ -147,9 +185,12 @@ class LoopResult:
         note = ("; " + "; ".join(f"{it.effect} and {' / '.join(it.alternatives)} explain the "
                                  "residual equally well on these data (the one added is not "
                                  "a proof against the other)" for it in amb)) if amb else ""
+        conf = [it.confounding for it in self.iterations if it.confounding]
+        note += ("; " + "; ".join(conf)) if conf else ""
+        f = self.report_factor
         return (f"effects found: {', '.join(names)}{note}; held-out RMSE "
-                f"{self.error_initial.rmse:.4g} -> {self.error_final.rmse:.4g} {self.target} "
-                "units; after that no further candidate passes")
+                f"{f * self.error_initial.rmse:.4g} -> {f * self.error_final.rmse:.4g} "
+                f"{self.report_unit}; after that no further candidate passes")
 
     def final_sizes(self) -> list:
         """Sizes of every added effect in the final model (all refitted together), with
@@ -199,8 +240,18 @@ class LoopResult:
         return out
 
     def summary(self) -> str:
-        lines = [f"Validation loop on {self.target} ({len(self.y)} rows, "
-                 f"{self.elapsed_s:.2f} s)", self.conclusion, ""]
+        f, u = self.report_factor, self.report_unit
+        lines = [f"Validation loop on {self.units.get('target', self.target)} "
+                 f"({len(self.y)} rows, {self.elapsed_s:.2f} s); errors in {u}",
+                 self.conclusion, ""]
+        for c in self.units.get("conversions", ()):
+            if c.get("note"):
+                lines.append(f"units: {c['original']}: {c['note']}")
+            else:
+                lines.append(f"units: {c['original']} -> {c['column']} ({c['unit_from']} -> "
+                             f"{c['unit_to']})")
+        for m in self.messages:
+            lines.append(f"note: {m}")
         for it in self.iterations:
             if it.effect is None:
                 lines.append(f"iteration {it.index}: nothing passes")
@@ -212,10 +263,15 @@ class LoopResult:
             for s in it.size:
                 lines.append(f"  {s['parameter']} = {s['estimate']:.4g} "
                              f"[{s['ci_low']:.4g}, {s['ci_high']:.4g}]")
+            if it.role and it.role != "physical":
+                lines.append(f"  role: {it.role} ({ROLES[it.role]})")
+            if it.confounding:
+                lines.append(f"  confounded: {it.confounding}")
             b, a = it.error_before, it.error_after
-            lines.append(f"  held-out RMSE {b.rmse:.4g} [{b.rmse_ci[0]:.3g}, {b.rmse_ci[1]:.3g}]"
-                         f" -> {a.rmse:.4g} [{a.rmse_ci[0]:.3g}, {a.rmse_ci[1]:.3g}]; MAE "
-                         f"{b.mae:.4g} -> {a.mae:.4g}; max {b.max:.4g} -> {a.max:.4g}")
+            lines.append(f"  held-out RMSE {f * b.rmse:.4g} [{f * b.rmse_ci[0]:.3g}, "
+                         f"{f * b.rmse_ci[1]:.3g}] -> {f * a.rmse:.4g} [{f * a.rmse_ci[0]:.3g}, "
+                         f"{f * a.rmse_ci[1]:.3g}] {u}; MAE {f * b.mae:.4g} -> {f * a.mae:.4g}; "
+                         f"max {f * b.max:.4g} -> {f * a.max:.4g} {u}")
         if self.found:
             lines.append("final model (all effects refitted together):")
             for s in self.final_sizes():
@@ -229,16 +285,133 @@ class LoopResult:
         cv_gain, size [parameter, estimate, ci_low, ci_high], error_before,
         error_after, candidates), final_sizes (effect, parameter, estimate, ci_low,
         ci_high in the final model)."""
+        its = []
+        for it in self.iterations:
+            d = it.to_dict()
+            d["error_before"] = self.reported(it.error_before)
+            d["error_after"] = None if it.error_after is None else self.reported(it.error_after)
+            its.append(d)
         return {"target": self.target, "conclusion": self.conclusion, "found": self.found,
+                "named": [it.named for it in self.iterations if it.effect is not None],
                 "n_rows": int(len(self.y)), "elapsed_s": self.elapsed_s,
                 "model": list(self.model.describe()), "settings": self.settings,
-                "error_initial": self.error_initial.to_dict(),
-                "error_final": self.error_final.to_dict(),
+                "error_unit": self.report_unit, "units": self.units,
+                "messages": list(self.messages),
+                "error_initial": self.reported(self.error_initial),
+                "error_final": self.reported(self.error_final),
                 "final_sizes": self.final_sizes(),
-                "iterations": [it.to_dict() for it in self.iterations]}
+                "iterations": its}
+
+
+def _unit_of(column):
+    from labdata.units import split_name
+    return split_name(str(column))[1]
+
+
+def display_name(effect: str) -> str:
+    """A candidate's name as a reader sees it: the column for ``generic:`` / ``group:``."""
+    return effect.split(":", 1)[1] if effect.startswith(("generic:", "group:")) else effect
+
+
+# library warnings -> what they mean for the loop's result
+_WARNING_MEANINGS = (
+    (r"rank.deficient|singular|SingularMatrix",
+     "a design matrix was rank-deficient (two terms carry the same information); the "
+     "shared part is counted once and the separate coefficients of those terms are not "
+     "identified"),
+    (r"divide by zero|invalid value|overflow",
+     "a numerical overflow or an undefined value (division by zero, log of zero) occurred "
+     "in a fit; a candidate whose prediction was not finite was dropped"),
+    (r"converg|ConvergenceWarning|maximum number of iterations",
+     "an optimiser stopped before it converged; that fit's p-value and size are "
+     "approximate"),
+    (r"smallest eigenvalue|condition number|multicollinearity",
+     "strong multicollinearity in a fit: individual coefficients are poorly determined"),
+    (r"kurtosistest|skewtest|normaltest",
+     "too few rows for a normality test of the residuals; its p-value is not reported"),
+    (r"Degrees of freedom <= 0|dof",
+     "a statistic had no residual degrees of freedom (as many terms as rows)"),
+)
+
+
+class captured_warnings:
+    """Context manager: library warnings are recorded, translated (`_WARNING_MEANINGS`)
+    and appended to ``messages`` once each, instead of reaching the terminal."""
+
+    def __init__(self, messages, where="loop"):
+        self.messages = messages
+        self.where = where
+
+    def __enter__(self):
+        import warnings
+        self._cm = warnings.catch_warnings(record=True)
+        self._log = self._cm.__enter__()
+        warnings.simplefilter("always")
+        return self.messages
+
+    def __exit__(self, *exc):
+        import re
+        self._cm.__exit__(*exc)
+        for w in self._log:
+            text = f"{w.category.__name__}: {w.message}"
+            meaning = next((m for pat, m in _WARNING_MEANINGS if re.search(pat, text, re.I)),
+                           "the library warned; the result is reported as computed")
+            msg = f"{self.where}: {meaning} ({text.splitlines()[0][:160]})"
+            if msg not in self.messages:
+                self.messages.append(msg)
+        return False
+
+
+def _confounding_sentence(effect, members, reasons, roles) -> str:
+    """Plain words: the design cannot separate these, and what experiment would."""
+    names = [display_name(m) for m in members]
+    listed = ", ".join(names[:-1]) + f" and {names[-1]}" if len(names) > 1 else names[0]
+    vary = [display_name(m) for m in members if roles.get(m) not in ("calendar", "identifier")]
+    cal = [display_name(m) for m in members if roles.get(m) == "calendar"]
+    exp = []
+    for v in vary:
+        rest = [x for x in names if x != v]
+        exp.append(f"vary {v} alone with {', '.join(rest)} held fixed")
+    if cal:
+        exp.append(f"repeat one fixed set-up at different {' / '.join(cal)} (a calendar "
+                   "variable is separated from a set-up change only by repeating the same "
+                   "set-up over time)")
+    s = (f"{display_name(effect)} is confounded: the design cannot separate {listed} "
+         f"({'; '.join(reasons)}), they changed together in these data, so the effect "
+         f"belongs to any of them; an experiment that would tell them apart: "
+         f"{'; or '.join(exp) if exp else 'a design in which they vary independently'}")
+    if cal:
+        s += (f". {' / '.join(cal)} is a calendar or sequence variable: it stands for drift "
+              "or a change of set-up, not for a physical cause")
+    return s
+
+
+def _group_size(fit, cand, confidence):
+    """Per-level offsets of a group effect on the working scale, with t intervals (the
+    last level's offset is minus the sum of the others)."""
+    col = cand.needs[0]
+    levels = fit.params.get(f"_lv_{col}")
+    free = [f"group_{col}_{j}" for j in range(len(levels or ()) - 1)]
+    if not free or not hasattr(fit, "cov"):
+        return []
+    idx = [fit.free.index(n) for n in free]
+    cov = fit.cov()[np.ix_(idx, idx)]
+    est = np.array([fit.params[n] for n in free])
+    t = stats.t.ppf(0.5 + confidence / 2, max(fit.n - fit.n_free, 1))
+    out = []
+    for j, lev in enumerate(levels):
+        if j < len(free):
+            e, se = float(est[j]), float(np.sqrt(max(cov[j, j], 0.0)))
+        else:
+            e, se = -float(est.sum()), float(np.sqrt(max(cov.sum(), 0.0)))
+        out.append({"parameter": f"offset[{col}={lev}]", "estimate": e,
+                    "ci_low": e - t * se, "ci_high": e + t * se})
+    return out
 
 
 def _size(fit, cand, confidence):
+    if cand.kind == "group":
+        return _group_size(fit, cand, confidence)
     out = []
     for name in cand.size_params:
         try:
@@ -376,6 +549,21 @@ def close_loop(model, table, candidates, *, groups=None, order=None, alpha=0.05,
         An empty table, a missing target, fewer than 3 groups, a bad ``alpha``,
         ``min_gain`` or ``correction``.
     """
+    messages = []
+    with captured_warnings(messages, "loop"):
+        return _close_loop(model, table, candidates, groups, order, alpha, min_gain,
+                           max_iterations, generic, exclude, correction, n_folds, seed,
+                           confidence, n_boot, diagnostics, gain_test, n_gain_boot, messages)
+
+
+def _candidate_column(c):
+    """The one recorded variable a candidate stands for (None for a law of several)."""
+    return c.needs[0] if len(c.needs) == 1 else None
+
+
+def _close_loop(model, table, candidates, groups, order, alpha, min_gain, max_iterations,
+                generic, exclude, correction, n_folds, seed, confidence, n_boot, diagnostics,
+                gain_test, n_gain_boot, messages):
     t0 = time.perf_counter()
     if not 0 < alpha < 1:
         raise InputError(f"alpha: expected 0 < alpha < 1, got {alpha!r}")
@@ -414,19 +602,35 @@ def close_loop(model, table, candidates, *, groups=None, order=None, alpha=0.05,
     err_initial, pred_initial = err0, pred_cv
     used = set()
     iterations = []
+    conf = None
     for it in range(1, max_iterations + 1):
         e0 = _work_rmse(y, pred_cv, transform)
         r0 = working_residual(y, pred_cv, transform)
         s0 = gboot.sums(r0)
         pool = [c for c in candidates if c.name not in used]
         if generic:
-            pool += [c for c in generic_candidates(table, model, claimed, exclude)
+            pool += [c for c in generic_candidates(table, model, claimed, exclude, groups)
                      if c.name not in used]
+        if conf is None:  # collinearity of the candidates' variables, once, before testing
+            conf = confounded_sets(table, [v for v in map(_candidate_column, pool) if v])
+        by_col = {}
+        for c in pool:
+            v = _candidate_column(c)
+            if v is not None:
+                by_col.setdefault(v, []).append(c.name)
+
+        def twins(c):
+            v = _candidate_column(c)
+            if v is None or v not in conf:
+                return []
+            return [n for m in conf[v][0] for n in by_col.get(m, []) if n != c.name]
         rows, fits, preds = [], {}, {}
         for c in pool:
             ok, why = c.applicable(table)
             row = dict.fromkeys(SCORE_COLUMNS, np.nan)
-            row.update(candidate=c.name, kind=c.kind, applicable=ok, reason=why, passed=False)
+            row.update(candidate=c.name, kind=c.kind, role=c.role,
+                       confounded_with=" / ".join(display_name(n) for n in twins(c)),
+                       applicable=ok, reason=why, passed=False)
             if ok:
                 try:
                     ext = model.with_effect(c.effect)
@@ -480,19 +684,31 @@ def close_loop(model, table, candidates, *, groups=None, order=None, alpha=0.05,
                         if n != cand.name and e <= (1.0 + min_gain) * e_best
                         and gboot.not_worse(rb, working_residual(y, preds[n], transform),
                                             alpha)]
+        confounded = [n for n in twins(cand) if n not in alternatives]
+        sentence = None
+        if confounded:
+            v = _candidate_column(cand)
+            roles = {c.name: c.role for c in pool}
+            sentence = _confounding_sentence(cand.name, [cand.name] + confounded, conf[v][1],
+                                             roles)
+        elif cand.role == "calendar":
+            sentence = (f"{display_name(cand.name)} is a calendar or sequence variable: it "
+                        "stands for drift or a change of set-up, not for a physical cause")
         model, fit = fits[cand.name]
         pred_cv = preds[cand.name]
         err1 = bootstrap_errors(y, pred_cv, groups, n_boot, confidence, seed)
         iterations.append(Iteration(it, cand.name, cand.kind, cand.mechanism, cand.change,
                                     float(best["p_value"]), float(best["p_adjusted"]),
                                     float(best["cv_gain"]), _size(fit, cand, confidence),
-                                    err0, err1, scores, structure, cand, alternatives))
+                                    err0, err1, scores, structure, cand, alternatives,
+                                    confounded, sentence, cand.role))
         used.add(cand.name)
         err0 = err1
     return LoopResult(iterations, model, fit, initial, err_initial, err0, pred_initial,
                       pred_cv, y, target, time.perf_counter() - t0,
                       {"alpha": alpha, "min_gain": min_gain, "correction": correction,
-                       "n_folds": len(folds), "confidence": confidence, "gain_test": gain_test})
+                       "n_folds": len(folds), "confidence": confidence, "gain_test": gain_test},
+                      messages)
 
 
 def loop_drilloff(steps, calibration=None, candidates=None, target="rop_m_per_h",

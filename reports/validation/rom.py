@@ -78,6 +78,12 @@ base model back; `EFFECT_LAWS`)
   scales with the effectively engaged cutters, W_t <- rho W_t.
 - generic: any recorded variable v not used by the model,
   ROP <- ROP exp(beta (v - mean v)/sd v).
+- group (a categorical column or metadata key g: a rock batch, an operator, a
+  bit serial): ROP <- ROP exp(b_g), one offset per level on log ROP with the
+  offsets summing to zero (L - 1 free parameters for L levels; the last level's
+  offset is minus the sum of the others). A level absent from the rows a model
+  was fitted on gets offset 0 when predicted (held-out rows of an unseen batch:
+  the effect is never learned from its own rows).
 
 Calibration is least squares on log ROP (multiplicative scatter, e.g. the
 rock's strength varying between cylinders, becomes additive).
@@ -113,7 +119,7 @@ from scipy import optimize, stats
 
 from labdata.errors import InputError
 
-__all__ = ["BitRockROM", "RomFit", "EFFECT_LAWS", "BOUNCE_LOAD_RATIO", "ROM_COLUMNS",
+__all__ = ["group_labels", "group_levels", "group_offsets", "BitRockROM", "RomFit", "EFFECT_LAWS", "BOUNCE_LOAD_RATIO", "ROM_COLUMNS",
            "founder_depth_of_cut_mm", "is_rigid", "tool_dynamic_compliance", "attach_tool_kc",
            "TOOL_KC_COLUMNS", "K_REF_N_M", "TOOL_CUTTER_MASS_KG", "DEFAULT_VIB_FREQ_HZ"]
 
@@ -262,6 +268,8 @@ class BitRockROM:
         Effects from `EFFECT_LAWS` switched on (their parameters are fitted).
     generic : tuple of str
         Recorded variables entered as ``exp(beta z)`` factors.
+    groups : tuple of str
+        Categorical columns entered as per-level offsets on log ROP (sum to zero).
     target : str
         Measured ROP column. [m/h]
     """
@@ -270,6 +278,7 @@ class BitRockROM:
     effects: tuple = ()
     generic: tuple = ()
     target: str = "rop_m_per_h"
+    groups: tuple = ()
     tool_law: str = "gain"
     calibration: dict = field(default_factory=dict)
     gls: bool = True
@@ -296,6 +305,8 @@ class BitRockROM:
         """A copy with one more effect (or generic variable ``generic:<col>``)."""
         if effect.startswith("generic:"):
             return replace(self, generic=self.generic + (effect.split(":", 1)[1],))
+        if effect.startswith("group:"):
+            return replace(self, groups=self.groups + (effect.split(":", 1)[1],))
         if effect not in EFFECT_LAWS:
             raise InputError(f"effect {effect!r}: not a ROM effect; valid: {sorted(EFFECT_LAWS)}")
         return replace(self, effects=self.effects + (effect,))
@@ -307,7 +318,7 @@ class BitRockROM:
         for e in self.effects:
             need = EFFECT_LAWS[e][1]
             cols.add(need)
-        return cols | set(self.generic)
+        return cols | set(self.generic) | set(self.groups)
 
     def describe(self) -> list[str]:
         tool = {"kc": "K/C dynamic-compliance tool factor",
@@ -315,7 +326,8 @@ class BitRockROM:
                     self.tool_law, "axial tool factor per setting")
         return [f"base: threshold-founder cutting law x {tool} x nominal rpm"] + \
             [f"{e}: {EFFECT_LAWS[e][2]}" for e in self.effects] + \
-            [f"generic: exp(beta z({c}))" for c in self.generic]
+            [f"generic: exp(beta z({c}))" for c in self.generic] + \
+            [f"group: exp(b[{c}]) per level of {c}" for c in self.groups]
 
     # -- parameters -----------------------------------------------------------------------
     def _spec(self, d):
@@ -372,6 +384,9 @@ class BitRockROM:
                 add("rho", 1.0, 0.0, 3.0)
         for c in self.generic:
             add(f"beta_{c}", 0.0, -5.0, 5.0)
+        for c in getattr(self, "groups", ()):
+            for j in range(len(group_levels(d[c])) - 1):
+                add(f"group_{c}_{j}", 0.0, -3.0, 3.0)
 
     def _data(self, table, where="BitRockROM"):
         d = {c: _col(table, c, where) for c in ("wob_kN", "ucs_mpa", "bit_diameter_mm",
@@ -404,6 +419,10 @@ class BitRockROM:
                 & ~np.array([is_rigid(v) for v in d["label"]])
         for c in self.generic:
             d[c] = _col(table, c, f"{where} (generic variable)")
+        for c in self.groups:
+            if c not in table.columns:
+                raise InputError(f"{where}: the table has no {c!r} column (group effect)")
+            d[c] = group_labels(table[c])
         if not self.base and "rpm" in table.columns:
             d["rpm_cal"] = pd.to_numeric(table["rpm"], errors="coerce").to_numpy(float)
         d["rop_meas"] = (pd.to_numeric(table[self.target], errors="coerce").to_numpy(float)
@@ -473,6 +492,10 @@ class BitRockROM:
         for c in self.generic:
             mu, sd = p[f"_z_{c}"]
             rop = rop * np.exp(p[f"beta_{c}"] * (d[c] - mu) / sd)
+        for c in getattr(self, "groups", ()):
+            rop = rop * np.exp(group_offsets(d[c], p[f"_lv_{c}"],
+                                             [p[f"group_{c}_{j}"]
+                                              for j in range(len(p[f"_lv_{c}"]) - 1)]))
         return rop
 
     # -- fitting --------------------------------------------------------------------------
@@ -519,6 +542,8 @@ class BitRockROM:
         for c in self.generic:
             sd = float(np.std(d[c]))
             fixed[f"_z_{c}"] = (float(np.mean(d[c])), sd if sd > 0 else 1.0)
+        for c in getattr(self, "groups", ()):
+            fixed[f"_lv_{c}"] = group_levels(d[c])
         names, x0, lo, hi = self._spec(d)
         if init:
             x0 = np.clip([float(init.get(n, v)) for n, v in zip(names, x0)], lo, hi)
@@ -573,7 +598,7 @@ class BitRockROM:
         cov = np.asarray(cal["cov"], float)
         keep = [cal["names"].index(n) for n in names]
         cov = cov[np.ix_(keep, keep)]
-        base_model = replace(self, effects=(), generic=(), gls=False)
+        base_model = replace(self, effects=(), generic=(), groups=(), gls=False)
         p0 = dict(self.base)
         sub = {k: v for k, v in d.items() if k != "_cache"}
         f0 = np.log(np.maximum(base_model.predict_arrays(sub, p0), 1e-300))
@@ -647,8 +672,8 @@ class BitRockROM:
         """
         if self.base:
             raise InputError("calibrate: this model is already calibrated")
-        f = replace(self, effects=(), generic=()).fit(table)
-        base = {k: v for k, v in f.params.items() if not k.startswith("_z_")}
+        f = replace(self, effects=(), generic=(), groups=()).fit(table)
+        base = {k: v for k, v in f.params.items() if not k.startswith(("_z_", "_lv_"))}
         if self.tool_law == "kc":
             base.setdefault("kc_c0", 0.0)
             base.setdefault("kc_c1", 0.0)
@@ -664,6 +689,23 @@ class _Solution:
     x: np.ndarray
     cost: float
     jac: np.ndarray
+
+
+def group_labels(values) -> np.ndarray:
+    """Level labels of a categorical column as strings (missing values: ``"<missing>"``)."""
+    return np.array(["<missing>" if pd.isna(v) else str(v) for v in values], dtype=object)
+
+
+def group_levels(labels) -> tuple:
+    """The sorted distinct levels of ``labels`` (the coding of a group effect)."""
+    return tuple(sorted(set(labels)))
+
+
+def group_offsets(labels, levels, free):
+    """Per-row offset of a sum-to-zero group effect: ``free`` for the first L - 1 levels,
+    minus their sum for the last, 0 for a level not in ``levels``. [log ROP]"""
+    vals = dict(zip(levels, list(free) + [-float(np.sum(free))]))
+    return np.array([vals.get(v, 0.0) for v in labels], float)
 
 
 def _jacobian(res, x, r, lo, hi):

@@ -18,7 +18,8 @@ import pandas as pd
 from labdata.analysis import analyse_drilloff
 from labdata.errors import InputError
 
-__all__ = ["campaign_step_table", "wob_windows", "natural_key"]
+__all__ = ["campaign_step_table", "wob_windows", "natural_key", "normalise_units", "unit_factor",
+           "LOOP_UNITS", "complete_rom_columns", "is_drilloff_table"]
 
 _ANALYSED_CHANNELS = {"time_s", "depth_mm", "wob_kN", "rpm", "torque_Nm", "vibration_mm",
                       "rop_m_per_h"}
@@ -145,3 +146,174 @@ def campaign_step_table(records, windows="detect", order=None, **analyse_kwargs)
     drilled = table["drilled_m"].to_numpy(float)
     table["cum_depth_m"] = np.concatenate([[0.0], np.cumsum(drilled)[:-1]])
     return table
+
+
+
+# the loop's unit per dimension for a column in field units whose quantity is not in the
+# nomenclature (``cutter_diameter_in`` -> ``cutter_diameter_mm``)
+LOOP_UNITS = {"length": "mm", "force": "kN", "pressure": "MPa", "velocity": "m_per_h",
+              "torque": "Nm", "mass": "kg", "temperature": "C", "stiffness": "N_m",
+              "damping": "Ns_m", "flow_rate": "gpm"}
+# words of `labdata.units.Unit.name` that mark a US field (non-metric) unit
+_FIELD_WORDS = ("pound", "inch", "foot", "feet", "gallon", "fahrenheit", "kip", "-force",
+                "barrel")
+
+
+def _is_field_unit(u):
+    name = u.name.lower()
+    return any(w in name for w in _FIELD_WORDS)
+
+
+def _unit_plan(name):
+    """(Unit as read, loop Unit, loop column name) of a column, or None (no unit).
+
+    A quantity of the nomenclature (`labdata.io.naming.parse_name`) goes to its
+    canonical column; another ``<name>_<unit>`` in a field unit to `LOOP_UNITS`; a
+    metric column of an unknown quantity is kept as read."""
+    from labdata.errors import UnitError
+    from labdata.io.naming import parse_name
+    from labdata.units import UNITS, get_unit, split_name
+    try:
+        q, u = parse_name(name)
+    except UnitError:
+        return None
+    if q is not None:  # a column already in the canonical unit keeps its name (ucs_mpa)
+        to = get_unit(q.unit)
+        return u, to, name if to.symbol == u.symbol else q.column
+    stem, sym = split_name(name)
+    if sym is None or sym not in UNITS:
+        return None
+    u = UNITS[sym]
+    to = LOOP_UNITS.get(u.dimension)
+    if to is None or not _is_field_unit(u):
+        return u, u, name
+    return u, get_unit(to), f"{stem}_{to}"
+
+
+def normalise_units(table, where="table"):
+    """Convert every column with a unit suffix to the loop's units, before any model sees it.
+
+    A column of a quantity the nomenclature knows (`labdata.nomenclature.QUANTITIES`:
+    ``wob_lbf``, ``rop_ft_per_h``, ``bit_diameter_in``, ``bhp_bar``) gets its canonical
+    name and unit (``wob_kN``, ``rop_m_per_h``, ``bit_diameter_mm``, ``bhp_psi``); any
+    other ``<name>_<unit>`` column in a US field unit (``cutter_diameter_in``) is
+    converted to the unit of `LOOP_UNITS` for its dimension; a metric column of an
+    unknown quantity is kept as read. Conversions are `labdata.units.convert`. A column
+    whose loop name is already taken (``wob_kgf`` beside ``wob_kN``) is kept as read
+    and the report says so.
+
+    Parameters
+    ----------
+    table : pandas.DataFrame
+        Rows as read (any units).
+    where : str
+        The file, for messages.
+
+    Returns
+    -------
+    (pandas.DataFrame, list of dict)
+        The converted table and, per converted (or kept) column, ``original, column, unit_from,
+        unit_to, factor`` (loop value = factor x value as read; None for an offset unit
+        such as F) and ``note``.
+
+    Raises
+    ------
+    FormatError
+        A unit column with a non-numeric value (the message names the file, column, row).
+    """
+    from labdata.errors import FormatError
+    from labdata.units import convert
+    names = [str(c) for c in table.columns]
+    plans = [_unit_plan(n) for n in names]
+    taken = {n for n, p in zip(names, plans) if p is None or p[2] == n}
+    out, report = {}, []
+    for name, col, plan in zip(names, table.columns, plans):
+        if plan is None:
+            out[name] = table[col]
+            continue
+        u, to, target = plan
+        info = {"original": name, "column": name, "unit_from": u.symbol, "unit_to": u.symbol,
+                "factor": 1.0, "note": ""}
+        if target == name:
+            out[name] = table[col]
+            continue
+        if target in taken:
+            out[name] = table[col]
+            info["note"] = f"kept as read: {target!r} is already in the table"
+        else:
+            vals = pd.to_numeric(table[col], errors="coerce")
+            bad = (vals.isna() & table[col].notna()).to_numpy()
+            if bad.any():
+                i = int(np.flatnonzero(bad)[0])
+                raise FormatError(where, f"column {name!r} (unit {u.symbol}) has the "
+                                  f"non-numeric value {table[col].iloc[i]!r} in row {i + 1}")
+            out[target] = convert(vals.to_numpy(float), u.symbol, to.symbol, u.dimension)
+            f0 = convert(0.0, u.symbol, to.symbol, u.dimension)
+            info.update(column=target, unit_to=to.symbol,
+                        factor=None if f0 != 0 else float(convert(1.0, u.symbol, to.symbol,
+                                                                  u.dimension)))
+            taken.add(target)
+        report.append(info)
+    return pd.DataFrame(out, index=table.index), report
+
+
+def unit_factor(report, column):
+    """(name as read, unit as read, factor loop/as read) of a loop column, from
+    `normalise_units`' report; the column itself and factor 1 when it was not converted."""
+    for r in report:
+        if r["column"] == column:
+            return r["original"], r["unit_from"], r["factor"]
+    from labdata.units import split_name
+    return column, split_name(column)[1], 1.0
+
+
+def is_drilloff_table(table) -> bool:
+    """Whether a table (in the loop's units) holds drill-off steps: a weight on bit and a
+    rate of penetration (``wob_kN``, ``rop_m_per_h``, whatever units they were read in)."""
+    return "wob_kN" in table.columns and "rop_m_per_h" in table.columns
+
+
+# ROM columns a measured table may lack, what is assumed, and why it does not bias the loop
+_ROM_DEFAULTS = {
+    "compliance": ("rigid", "no compliance column: every step is taken as drilled with a "
+                            "rigid string (no pVARD setting)"),
+    "ucs_mpa": (50.0, "no ucs_mpa column: the rock is taken as one strength (50 MPa, a "
+                      "placeholder); a uniform UCS only rescales the fitted kappa"),
+    "bit_diameter_mm": (100.0, "no bit_diameter_mm column: one bit size is assumed (100 mm, "
+                               "a placeholder); a uniform size only rescales the fitted kappa"),
+}
+
+
+def complete_rom_columns(table):
+    """Fill the ROM columns a measured drill-off table may lack, and say so.
+
+    ``compliance`` (rigid), ``ucs_mpa`` and ``bit_diameter_mm`` (placeholders: with
+    every constant fitted on the table a uniform value only rescales kappa, so the
+    held-out errors do not depend on it) and ``rated_rpm`` (the measured ``rpm``:
+    the rig's set-point is unknown). Only for a ROM fitted on the table itself: a
+    calibrated ROM needs the real values.
+
+    Returns
+    -------
+    (pandas.DataFrame, list of str)
+        The table and one note per assumed column.
+
+    Raises
+    ------
+    InputError
+        Neither ``rated_rpm`` nor ``rpm``.
+    """
+    t = table.copy()
+    notes = []
+    for col, (value, why) in _ROM_DEFAULTS.items():
+        if col not in t.columns:
+            t[col] = value
+            notes.append(why)
+    if "rated_rpm" not in t.columns:
+        if "rpm" not in t.columns:
+            raise InputError("the drill-off table has neither 'rated_rpm' nor 'rpm' (rotary "
+                             "speed); the ROM needs one")
+        t["rated_rpm"] = pd.to_numeric(t["rpm"], errors="coerce")
+        notes.append("no rated_rpm column: the measured rpm is taken as the set-point (so "
+                     "rpm sag cannot be traced)")
+    return t, notes

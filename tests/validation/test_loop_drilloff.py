@@ -133,7 +133,9 @@ def test_indistinguishable_candidates_are_named_together(calibration):
     pair = {"generic:room_temperature_c", "generic:logger_temperature_c"}
     it = res.iterations[0]
     assert {it.effect, *it.alternatives} == pair
-    assert it.named == f"{it.effect} or {it.alternatives[0]}"
+    # named by column (no generic: prefix); the same values are also one confounded set
+    assert it.named == "{} or {}".format(*(n.split(":", 1)[1] for n in
+                                           (it.effect, it.alternatives[0])))
     assert len(res.found) == 1 and "explain the residual equally well" in res.conclusion
     assert res.to_dict()["iterations"][0]["named"] == it.named
     # a real effect is clearly ahead of the rest: no alternative
