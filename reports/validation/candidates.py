@@ -269,12 +269,13 @@ def generic_candidates(table, model, claimed=(), exclude=(), groups=None,
     groups : array_like, optional
         Held-out group of each row (default: each row its own).
     max_levels : int, optional
-        Most levels of a categorical candidate (default half the rows).
+        Most levels of a categorical candidate (default: the rows; one level per row is
+        listed as an identifier, not tested).
     """
     used = set(model.used_columns()) | set(claimed)
     rom_like = isinstance(model, BitRockROM)  # ROM and DEM model: exp(beta z) factors
     n = len(table)
-    max_levels = max(2, n // 2) if max_levels is None else max_levels
+    max_levels = n if max_levels is None else max_levels
     out = []
     for c in table.columns:
         c = str(c)

@@ -149,6 +149,9 @@ class DemRopModel(BitRockROM):
     def _fixed(self, d):
         return {}
 
+    def _level_is_free(self):
+        return "dem_scale" in self.effects
+
     def _few_parameters(self):
         return True
 

@@ -390,8 +390,8 @@ def _group_size(fit, cand, confidence):
     """Per-level offsets of a group effect on the working scale, with t intervals (the
     last level's offset is minus the sum of the others)."""
     col = cand.needs[0]
-    levels = fit.params.get(f"_lv_{col}")
-    free = [f"group_{col}_{j}" for j in range(len(levels or ()) - 1)]
+    levels = fit.params.get(f"_lv_{col}") or ()
+    free = [f"group_{col}_{j}" for j in range(len(levels)) if f"group_{col}_{j}" in fit.params]
     if not free or not hasattr(fit, "cov"):
         return []
     idx = [fit.free.index(n) for n in free]

@@ -79,9 +79,10 @@ base model back; `EFFECT_LAWS`)
 - generic: any recorded variable v not used by the model,
   ROP <- ROP exp(beta (v - mean v)/sd v).
 - group (a categorical column or metadata key g: a rock batch, an operator, a
-  bit serial): ROP <- ROP exp(b_g), one offset per level on log ROP with the
-  offsets summing to zero (L - 1 free parameters for L levels; the last level's
-  offset is minus the sum of the others). A level absent from the rows a model
+  bit serial): ROP <- ROP exp(b_g), one offset per level on log ROP; with the
+  level (kappa) fitted on the table the offsets sum to zero (L - 1 free
+  parameters, the last level's offset minus the sum of the others), with a
+  calibrated model every level has its own offset (L free). A level absent from the rows a model
   was fitted on gets offset 0 when predicted (held-out rows of an unseen batch:
   the effect is never learned from its own rows).
 
@@ -385,7 +386,10 @@ class BitRockROM:
         for c in self.generic:
             add(f"beta_{c}", 0.0, -5.0, 5.0)
         for c in getattr(self, "groups", ()):
-            for j in range(len(group_levels(d[c])) - 1):
+            # a model whose level is fixed (calibrated) gets an offset for every level;
+            # one with a fitted level gets L - 1 summing to zero with the last
+            n_lv = len(group_levels(d[c]))
+            for j in range(n_lv - (1 if self._level_is_free() else 0)):
                 add(f"group_{c}_{j}", 0.0, -3.0, 3.0)
 
     def _data(self, table, where="BitRockROM"):
@@ -493,10 +497,15 @@ class BitRockROM:
             mu, sd = p[f"_z_{c}"]
             rop = rop * np.exp(p[f"beta_{c}"] * (d[c] - mu) / sd)
         for c in getattr(self, "groups", ()):
-            rop = rop * np.exp(group_offsets(d[c], p[f"_lv_{c}"],
-                                             [p[f"group_{c}_{j}"]
-                                              for j in range(len(p[f"_lv_{c}"]) - 1)]))
+            lv = p[f"_lv_{c}"]
+            free = [p[f"group_{c}_{j}"] for j in range(len(lv)) if f"group_{c}_{j}" in p]
+            rop = rop * np.exp(group_offsets(d[c], lv, free))
         return rop
+
+    def _level_is_free(self):
+        """Whether the fit has a free overall level (kappa): then group offsets sum to
+        zero; a calibrated model's level is fixed and every level gets its offset."""
+        return not self.base
 
     # -- fitting --------------------------------------------------------------------------
     supports_start = True
@@ -702,9 +711,11 @@ def group_levels(labels) -> tuple:
 
 
 def group_offsets(labels, levels, free):
-    """Per-row offset of a sum-to-zero group effect: ``free`` for the first L - 1 levels,
-    minus their sum for the last, 0 for a level not in ``levels``. [log ROP]"""
-    vals = dict(zip(levels, list(free) + [-float(np.sum(free))]))
+    """Per-row offset of a group effect: ``free`` for every level, or for the first L - 1
+    with minus their sum for the last (sum to zero); 0 for a level not in ``levels``.
+    [log ROP]"""
+    free = list(free)
+    vals = dict(zip(levels, free if len(free) == len(levels) else free + [-float(np.sum(free))]))
     return np.array([vals.get(v, 0.0) for v in labels], float)
 
 

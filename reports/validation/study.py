@@ -35,12 +35,13 @@ import pandas as pd
 from labdata.errors import InputError
 from labdata.virtuallab.drilloff import (EFFECT_STRENGTHS, generate_drilloff_campaign,
                                          plan_lab_runs)
+from labdata.virtuallab.drilloff import _steady_truth as _virtual_truth
 
 from .loop import loop_drilloff, nested_holdout_error
 from .rom import is_rigid
 from .tables import campaign_step_table
 
-__all__ = ["virtual_step_table", "calibration_table", "detection_study", "summarise_study",
+__all__ = ["fast_step_table", "fast_calibration_table", "categorical_study", "virtual_step_table", "calibration_table", "detection_study", "summarise_study",
            "dem_null_study", "affected_steps", "AFFECTED_STEPS", "STUDY_EFFECTS",
            "CALIBRATION_SEEDS"]
 
@@ -318,4 +319,122 @@ def dem_null_study(seeds, sweep, source="dem", calibrate=(), noise_sd=0.02, desi
                          "rmse_before": res.error_initial.rmse,
                          "rmse_after": res.error_final.rmse,
                          "noise_sd_est": float(np.sqrt(nv)) if unc and nv else np.nan})
+    return pd.DataFrame(rows)
+
+
+FAST_CALIBRATION_SEEDS = (920_001, 920_002, 920_003)
+_BATCHES = ("A", "B", "C")
+
+
+def fast_step_table(seed, effects=(), replicates=2, batch_offset=None, decoys=False,
+                    ucs_scatter=0.02, rop_noise=0.003):
+    """A cheap virtual-lab campaign at step level (milliseconds instead of seconds).
+
+    The steps are the virtual lab's ground truth (`labdata.virtuallab.drilloff`'s
+    steady-state law, with its effects) for the thesis matrix repeated ``replicates``
+    times (3 settings x 5 WOB x replicates runs, one step each, in a seeded random
+    order), with each run's true UCS drawn around the nominal (lognormal
+    ``ucs_scatter``; the table carries the nominal, as `virtual_step_table`) and a
+    step-analysis scatter on the measured ROP (lognormal ``rop_noise``, about the
+    scatter `labdata.analysis` leaves on the virtual lab's 15 mm runs) and on rpm
+    (0.3 %). No time series is simulated, so the analysis itself is not exercised:
+    `virtual_step_table` is the full instrument.
+
+    Parameters
+    ----------
+    seed : int
+        Seed of everything random here.
+    effects : iterable of str
+        Virtual-lab effects.
+    replicates : int
+        Runs per (setting, WOB) cell.
+    batch_offset : (float, float), optional
+        A hidden categorical effect: each run's rock comes from batch A, B or C (as
+        balanced as the run count allows, assigned at random); batch B's ROP is
+        ``1 + s1`` and C's ``1 - s2`` times A's with s1, s2 drawn uniformly in this
+        range. [-]
+    decoys : bool
+        Add categorical keys with no effect: ``rock_batch`` (A/B/C at random, a batch
+        label that does nothing), ``operator`` (2 levels), ``test_day`` (the runs in
+        blocks of 6 in drilling order) and ``bit_serial`` (one per run: an identifier).
+
+    Returns
+    -------
+    pandas.DataFrame
+        The step table (``run, run_order, compliance, wob_kN, wob_sd_kN, rop_m_per_h,
+        rop_se_m_per_h, rpm, rated_rpm, bit_diameter_mm, ucs_mpa, cutters, cum_depth_m,
+        bhp_psi, flow_gpm``, ``batch`` when given, the decoys) and in ``attrs["truth"]``
+        the batch factors.
+    """
+    rng = np.random.default_rng(seed)
+    effects = frozenset(effects)
+    plan = plan_lab_runs("thesis") * int(replicates)
+    order = rng.permutation(len(plan))
+    runs = [dict(plan[i]) for i in order]
+    n = len(runs)
+    batch = np.array([_BATCHES[i % 3] for i in range(n)], dtype=object)[rng.permutation(n)]
+    factor = {"A": 1.0, "B": 1.0, "C": 1.0}
+    if batch_offset is not None:
+        lo, hi = batch_offset
+        factor = {"A": 1.0, "B": 1.0 + rng.uniform(lo, hi), "C": 1.0 - rng.uniform(lo, hi)}
+    bhp = EFFECT_STRENGTHS["bhp_holddown"]["bhp_psi"] if "bhp_holddown" in effects else 0.0
+    rows, cum = [], 0.0
+    for i, run in enumerate(runs):
+        true = dict(run, ucs_mpa=run["ucs_mpa"] * float(np.exp(rng.normal(0.0, ucs_scatter))))
+        t = _virtual_truth(true, run["wob_kN"], effects, cum)
+        rop = t["rop_m_per_h"] * factor[batch[i]] * float(np.exp(rng.normal(0.0, rop_noise)))
+        rows.append({"run": f"run-{i + 1:02d}", "run_order": i + 1, "step": 1,
+                     "compliance": run["compliance"], "wob_kN": run["wob_kN"],
+                     "wob_sd_kN": 0.007 * run["wob_kN"] * (2.5 if t["bounce"] else 1.0),
+                     "rop_m_per_h": rop, "rop_se_m_per_h": rop_noise * rop,
+                     "rpm": t["rpm"] * float(np.exp(rng.normal(0.0, 0.003))),
+                     "rated_rpm": run["rated_rpm"], "bit_diameter_mm": run["bit_diameter_mm"],
+                     "ucs_mpa": run["ucs_mpa"], "cutters": run["cutters"],
+                     "cum_depth_m": cum, "bhp_psi": bhp + rng.normal(0.0, 0.5),
+                     "flow_gpm": run["flow_gpm"] + rng.normal(0.0, 0.003)})
+        cum += run["drill_mm"] * 1e-3
+    tab = pd.DataFrame(rows)
+    if batch_offset is not None:
+        tab["batch"] = batch
+    if decoys:
+        tab["rock_batch"] = np.array(_BATCHES, dtype=object)[rng.integers(0, 3, n)]
+        tab["operator"] = np.array(["op-1", "op-2"], dtype=object)[rng.integers(0, 2, n)]
+        tab["test_day"] = [f"day-{1 + i // 6}" for i in range(n)]
+        tab["bit_serial"] = [f"SN{seed % 1000:03d}-{i:02d}" for i in range(n)]
+    tab.attrs["truth"] = {"batch_factor": factor}
+    return tab
+
+
+def fast_calibration_table(seeds=FAST_CALIBRATION_SEEDS):
+    """Baseline campaigns of `fast_step_table` (no effect), stacked: the ROM's
+    calibration for the fast studies."""
+    parts = []
+    for s in seeds:
+        t = fast_step_table(s)
+        t["run"] = [f"cal{s}-{r}" for r in t["run"]]
+        parts.append(t)
+    return pd.concat(parts, ignore_index=True)
+
+
+def categorical_study(seeds, calibration, batch_offset=(0.08, 0.15), decoys=False, **loop_kw):
+    """The loop over fast campaigns with (or without) a hidden batch effect.
+
+    Returns
+    -------
+    pandas.DataFrame
+        Per campaign: ``seed, found, named, batch_named, any_effect, rmse_before,
+        rmse_after`` (held-out, m/h).
+    """
+    loop_kw.setdefault("diagnostics", False)
+    loop_kw.setdefault("n_boot", 50)
+    rows = []
+    for s in seeds:
+        tab = fast_step_table(s, batch_offset=batch_offset, decoys=decoys)
+        res = loop_drilloff(tab, calibration=calibration, **loop_kw)
+        named = [it.named for it in res.iterations if it.effect is not None]
+        rows.append({"seed": int(s), "found": "+".join(res.found) or "none",
+                     "named": " | ".join(named) or "none",
+                     "batch_named": any("batch" in n.split(" or ") for n in named),
+                     "any_effect": bool(res.found), "rmse_before": res.error_initial.rmse,
+                     "rmse_after": res.error_final.rmse})
     return pd.DataFrame(rows)
