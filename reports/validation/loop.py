@@ -684,12 +684,13 @@ def _close_loop(model, table, candidates, groups, order, alpha, min_gain, max_it
                         if n != cand.name and e <= (1.0 + min_gain) * e_best
                         and gboot.not_worse(rb, working_residual(y, preds[n], transform),
                                             alpha)]
-        confounded = [n for n in twins(cand) if n not in alternatives]
+        group = twins(cand)
+        confounded = [n for n in group if n not in alternatives]
         sentence = None
-        if confounded:
+        if group:
             v = _candidate_column(cand)
             roles = {c.name: c.role for c in pool}
-            sentence = _confounding_sentence(cand.name, [cand.name] + confounded, conf[v][1],
+            sentence = _confounding_sentence(cand.name, [cand.name] + group, conf[v][1],
                                              roles)
         elif cand.role == "calendar":
             sentence = (f"{display_name(cand.name)} is a calendar or sequence variable: it "

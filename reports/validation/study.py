@@ -41,7 +41,8 @@ from .loop import loop_drilloff, nested_holdout_error
 from .rom import is_rigid
 from .tables import campaign_step_table
 
-__all__ = ["fast_step_table", "fast_calibration_table", "categorical_study", "virtual_step_table", "calibration_table", "detection_study", "summarise_study",
+__all__ = ["fast_step_table", "fast_calibration_table", "categorical_study", "confounded_table",
+           "confounded_study", "virtual_step_table", "calibration_table", "detection_study", "summarise_study",
            "dem_null_study", "affected_steps", "AFFECTED_STEPS", "STUDY_EFFECTS",
            "CALIBRATION_SEEDS"]
 
@@ -437,4 +438,64 @@ def categorical_study(seeds, calibration, batch_offset=(0.08, 0.15), decoys=Fals
                      "batch_named": any("batch" in n.split(" or ") for n in named),
                      "any_effect": bool(res.found), "rmse_before": res.error_initial.rmse,
                      "rmse_after": res.error_final.rmse})
+    return pd.DataFrame(rows)
+
+
+def confounded_table(seed, design="bit_change", size=0.12):
+    """A fast campaign whose effect sits on variables collinear by construction.
+
+    ``bit_change``: the first half of the runs (drilling order) with the 2013 bit
+    (back rake 20 deg, 0.5 in cutters), the second half in 2015 with a new bit (25 deg,
+    0.625 in); the new bit drills ``size`` faster (ROP x (1 - size/2) and x (1 + size/2)). ``year``, ``back_rake_deg`` and
+    ``cutter_diameter_in`` make the same partition of the rows.
+    ``two_sensors``: a room temperature logged twice (``room_temperature_c``, and
+    ``logger_temperature_c`` = it + 0.3 C noise: r about 0.997); ROP x exp(-``size``/8 per
+    C) about the campaign mean of the first.
+    """
+    tab = fast_step_table(seed)
+    rng = np.random.default_rng(seed + 1)
+    n = len(tab)
+    if design == "bit_change":
+        new = tab["run_order"].to_numpy() > n // 2
+        tab["year"] = np.where(new, 2015, 2013)
+        tab["back_rake_deg"] = np.where(new, 25.0, 20.0)
+        tab["cutter_diameter_in"] = np.where(new, 0.625, 0.5)
+        # relative to the calibration bit the old bit drills size/2 slower, the new one
+        # size/2 faster (a generic factor carries no level: see test_loop_drilloff)
+        f = np.where(new, 1.0 + size / 2, 1.0 - size / 2)
+        tab["rop_m_per_h"] *= f
+        tab["rop_se_m_per_h"] *= f
+        tab.attrs["collinear"] = ("year", "back_rake_deg", "cutter_diameter_in")
+    elif design == "two_sensors":
+        t = np.round(rng.uniform(15.0, 30.0, n), 1)
+        tab["room_temperature_c"] = t
+        tab["logger_temperature_c"] = np.round(t + rng.normal(0.0, 0.3, n), 1)
+        tab["rop_m_per_h"] *= np.exp(-size / 8.0 * (t - t.mean()))
+        tab.attrs["collinear"] = ("room_temperature_c", "logger_temperature_c")
+    else:
+        raise InputError(f"design: expected 'bit_change' or 'two_sensors', got {design!r}")
+    return tab
+
+
+def confounded_study(seeds, calibration, design="bit_change", **loop_kw):
+    """How often the loop names every variable of a collinear set together.
+
+    Returns
+    -------
+    pandas.DataFrame
+        Per campaign: ``seed, named, all_named`` (every collinear variable in the first
+        iteration's ``named``), ``sentence`` (the confounding note).
+    """
+    loop_kw.setdefault("diagnostics", False)
+    loop_kw.setdefault("n_boot", 50)
+    loop_kw.setdefault("n_folds", 10)
+    rows = []
+    for s in seeds:
+        tab = confounded_table(s, design)
+        res = loop_drilloff(tab, calibration=calibration, **loop_kw)
+        it = res.iterations[0]
+        names = (it.named or "").split(" or ")
+        rows.append({"seed": int(s), "named": it.named or "none",
+                     "all_named": all(c in names for c in tab.attrs["collinear"]),
+                     "sentence": it.confounding or ""})
     return pd.DataFrame(rows)
