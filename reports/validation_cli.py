@@ -37,6 +37,14 @@ unit as read (error_unit in the JSON). A drill-off table without compliance,
 ucs_mpa, bit_diameter_mm or rated_rpm is run with stated assumptions (a rigid
 string, placeholders that only rescale the fitted constant, the measured rpm).
 
+Field logs: a LAS file or a CSV with a depth column (depth_m, depth_ft) and no
+run/step columns is a depth-indexed log (reports.validation.fieldlog): sentinels
+and impossible negatives are masked and counted, the log is cut into intervals
+(--interval-m, default 5) and the held-out folds leave out whole depth blocks
+(--block-m, default 50) so neighbouring intervals do not leak; the ROM is fitted
+on the log itself and a candidate must also lower the held-out RMSE in m/h.
+JSON settings.field_log: masked counts per curve, intervals, blocks, outliers.
+
 Candidates: the physical library, every numeric column (generic term) and every
 categorical column or metadata key (group effect, one offset per level, held out
 by whole runs), each labelled physical / design / calendar (drift or a change of
@@ -103,10 +111,12 @@ def read_table_or_campaign(path, windows="detect") -> tuple[pd.DataFrame, str]:
 
 def loop_report(path, target=None, model=None, candidates=None, calibration=None,
                 alpha=0.05, min_gain=0.10, groups=None, seed=0, dem_sweep=None, tool_law=None,
-                dem_law="power", dem_calibrate=()):
+                dem_law="power", dem_calibrate=(), interval_m=5.0, block_m=50.0):
     """Run the loop on a file or folder and return ``(LoopResult, table)``.
 
-    ``dem_sweep``: a DEM sweep CSV (``--model dem``; for ``--tool-law kc`` its
+    A LAS file or a depth-indexed CSV runs `reports.validation.fieldlog.loop_field_log`
+    (``interval_m``, ``block_m``: its intervals and held-out depth blocks). ``dem_sweep``:
+    a DEM sweep CSV (``--model dem``; for ``--tool-law kc`` its
     tool columns give K and C per compliance setting); ``dem_law``: the
     surrogate's depth-of-cut law (power, detournay or auto); ``dem_calibrate``: the
     DEM-to-bit constants (``dem_scale``, ``tool_benefit``) fitted on INPUT before any
@@ -115,12 +125,57 @@ def loop_report(path, target=None, model=None, candidates=None, calibration=None
     from .validation.loop import captured_warnings
     messages = []
     with captured_warnings(messages, "input"):
-        res, table = _loop_report(path, target, model, candidates, calibration, alpha,
-                                  min_gain, groups, seed, dem_sweep, tool_law, dem_law,
-                                  dem_calibrate, messages)
+        if _is_field_log(path):
+            res, table = _field_report(path, target, model, candidates, calibration, alpha,
+                                       min_gain, seed, interval_m, block_m)
+        else:
+            res, table = _loop_report(path, target, model, candidates, calibration, alpha,
+                                      min_gain, groups, seed, dem_sweep, tool_law, dem_law,
+                                      dem_calibrate, messages)
     for m in messages:
         if m not in res.messages:
             res.messages.append(m)
+    return res, table
+
+
+def _is_field_log(path):
+    p = Path(path)
+    if p.is_file() and p.suffix.lower() == ".las":
+        return True
+    if not p.is_file() or p.suffix.lower() != ".csv":
+        return False
+    from .validation.fieldlog import is_depth_log
+    try:
+        head = pd.read_csv(p, comment="#", nrows=2)
+    except (pd.errors.ParserError, UnicodeDecodeError, pd.errors.EmptyDataError):
+        return False
+    return is_depth_log(head)
+
+
+def _field_report(path, target, model, candidates, calibration, alpha, min_gain, seed,
+                  interval_m, block_m):
+    """The loop on a depth-indexed field log (LAS or CSV)."""
+    from .validation.fieldlog import loop_field_log, read_depth_log
+    if model not in (None, "rom"):
+        raise InputError(f"--model {model!r}: a depth-indexed field log runs with the rom "
+                         "model only")
+    if calibration:
+        raise InputError("--calibration: a field log's ROM is fitted on the log itself")
+    if target not in (None, "rop_m_per_h"):
+        raise InputError(f"--target {target!r}: a field log explains rop_m_per_h")
+    log, prov = read_depth_log(path)
+    res, table, rep = loop_field_log(log, interval_m, block_m, prov.get("null"),
+                                     candidates=candidates, where=str(path), alpha=alpha,
+                                     min_gain=min_gain, seed=seed)
+    rep["source"], rep["sha256"] = prov["source"], prov["sha256"]
+    rep["mnemonics"] = prov.get("mnemonics", {})
+    res.settings["field_log"] = rep
+    rop_col = next((m for c, m in rep["mnemonics"].items() if c.startswith("rop")),
+                   "rop_m_per_h")
+    res.units = {"target": rop_col, "unit": "m_per_h", "factor": 1.0,
+                 "model_target": "rop_m_per_h",
+                 "conversions": [c for c in prov["conversions"]
+                                 if c["column"] != c["original"] or c["note"]]}
     return res, table
 
 
@@ -208,7 +263,7 @@ def _handler(args) -> int:
     res, table = loop_report(args.input, args.target, args.model, args.candidates,
                              args.calibration, args.alpha, args.min_gain, args.groups,
                              args.seed, args.dem_sweep, args.tool_law, args.dem_law,
-                             args.dem_calibrate)
+                             args.dem_calibrate, args.interval_m, args.block_m)
     if args.figures:
         from .validation.figures import (plot_error_bars, plot_measured_vs_predicted,
                                          plot_residuals_before_after)
@@ -257,6 +312,10 @@ def register(subparsers):
                    help="minimum held-out RMSE reduction to add an effect (default 0.10)")
     p.add_argument("--groups", help="column holding out whole groups (default: run)")
     p.add_argument("--seed", type=int, default=0, help="seed of folds and bootstrap")
+    p.add_argument("--interval-m", type=float, default=5.0,
+                   help="field log: depth interval per row of the loop (default 5 m)")
+    p.add_argument("--block-m", type=float, default=50.0,
+                   help="field log: depth block held out together (default 50 m)")
     p.add_argument("--figures", metavar="DIR", help="write the loop's figures here")
     p.add_argument("--json", action="store_true", help="JSON output (fields in the epilog)")
     p.set_defaults(func=_handler)

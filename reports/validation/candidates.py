@@ -99,6 +99,16 @@ def _varies(col, rel=1e-3):
     return check
 
 
+def _rpm_sag_check(t):
+    why = _varies("rpm")(t)
+    if why:
+        return why
+    if "rated_rpm" in t.columns and np.allclose(pd.to_numeric(t["rated_rpm"], errors="coerce"),
+                                                pd.to_numeric(t["rpm"], errors="coerce")):
+        return "rated_rpm is the measured rpm (no set-point recorded): no sag to trace"
+    return None
+
+
 def _bhp_present(t):
     v = t["bhp_psi"].to_numpy(float)
     if np.max(np.abs(v)) < 5.0:  # gauge noise at atmospheric pressure
@@ -125,7 +135,7 @@ def drilling_candidates() -> list[Candidate]:
     return [
         Candidate("rpm_sag", "actual rotary speed departs from the rated one (sags with WOB)",
                   "measured rpm into the kinematics: N <- N (N_meas/N)^theta", ("rpm",),
-                  "rpm_sag", ("theta",), ("rpm", "rpm_sd"), check=_varies("rpm")),
+                  "rpm_sag", ("theta",), ("rpm", "rpm_sd"), check=_rpm_sag_check),
         Candidate("bit_wear", "cutters wear with the depth drilled (run order)",
                   "wear state in the cutting law: k <- k/(1 + omega L_cum)",
                   ("cum_depth_m",), "bit_wear", ("omega_per_m",),

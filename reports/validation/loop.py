@@ -75,8 +75,9 @@ from .rom import BitRockROM
 __all__ = ["captured_warnings", "display_name", "close_loop", "LoopResult", "Iteration", "loop_drilloff", "loop_dem", "loop_surface",
            "nested_holdout_error", "SCORE_COLUMNS", "adjust_pvalues"]
 
-SCORE_COLUMNS = ("candidate", "kind", "role", "confounded_with", "applicable", "reason", "q", "f_stat", "p_value",
-                 "p_adjusted", "cv_rmse_work", "cv_gain", "cv_gain_low", "passed")
+SCORE_COLUMNS = ("candidate", "kind", "role", "confounded_with", "applicable", "reason", "q",
+                 "f_stat", "p_value", "p_adjusted", "cv_rmse_work", "cv_gain", "cv_gain_low",
+                 "cv_rmse", "passed")
 
 # sizes in the physical form a reader expects (monotone maps of the fitted parameter)
 _DERIVED = {
@@ -252,6 +253,23 @@ class LoopResult:
                              f"{c['unit_to']})")
         for m in self.messages:
             lines.append(f"note: {m}")
+        fl = self.settings.get("field_log")
+        if fl:
+            masked = "; ".join(f"{c}: " + ", ".join(f"{v} {k}" for k, v in d.items() if v)
+                               for c, d in fl["masked"].items()) or "none"
+            lines.append(f"field log {fl['top_m']:.1f}-{fl['bottom_m']:.1f} m, {fl['rows']} rows"
+                         f" -> {fl['intervals_used']} intervals of {fl['interval_m']:g} m in "
+                         f"{fl['blocks']} held-out blocks of {fl['block_m']:g} m "
+                         f"({fl['intervals_dropped']} intervals with too few valid rows and "
+                         f"{fl['intervals_missing_a_candidate_curve']} lacking a candidate "
+                         "curve dropped)")
+            lines.append(f"masked values: {masked}")
+            if fl.get("curves_without_coverage"):
+                lines.append(f"curves too sparse to test: {fl['curves_without_coverage']}")
+            for o in fl.get("outliers", []):
+                lines.append(f"outlying interval at {o['depth_m']:.1f} m: ROP "
+                             f"{o['rop_m_per_h']:.3g} m/h, held-out residual "
+                             f"{o['residual_m_per_h']:+.3g} m/h (kept)")
         for it in self.iterations:
             if it.effect is None:
                 lines.append(f"iteration {it.index}: nothing passes")
@@ -369,9 +387,12 @@ def _confounding_sentence(effect, members, reasons, roles) -> str:
     vary = [display_name(m) for m in members if roles.get(m) not in ("calendar", "identifier")]
     cal = [display_name(m) for m in members if roles.get(m) == "calendar"]
     exp = []
-    for v in vary:
-        rest = [x for x in names if x != v]
-        exp.append(f"vary {v} alone with {', '.join(rest)} held fixed")
+    if len(names) <= 3:
+        for v in vary:
+            rest = [x for x in names if x != v]
+            exp.append(f"vary {v} alone with {', '.join(rest)} held fixed")
+    elif vary:
+        exp.append(f"vary one of {', '.join(vary)} at a time with the others held fixed")
     if cal:
         exp.append(f"repeat one fixed set-up at different {' / '.join(cal)} (a calendar "
                    "variable is separated from a set-up change only by repeating the same "
@@ -493,7 +514,7 @@ class _GroupBootstrap:
 def close_loop(model, table, candidates, *, groups=None, order=None, alpha=0.05, min_gain=0.10,
                max_iterations=5, generic=True, exclude=(), correction="holm", n_folds=None,
                seed=0, confidence=0.95, n_boot=500, diagnostics=True, gain_test=False,
-               n_gain_boot=400) -> LoopResult:
+               n_gain_boot=400, target_gain=False) -> LoopResult:
     """Iterate model -> residual -> candidate -> added effect until nothing passes.
 
     Parameters
@@ -538,6 +559,11 @@ def close_loop(model, table, candidates, *, groups=None, order=None, alpha=0.05,
     n_gain_boot : int
         Group-bootstrap resamples of the gain test and of the comparison of the
         chosen candidate with the other passing ones (alternatives).
+    target_gain : bool
+        Also require the held-out RMSE in the target's own units (``cv_rmse``, m/h
+        for ROP) not to rise: the decision is on the working scale (log ROP), where
+        a few very slow intervals of a field log can dominate while the error in m/h
+        gets worse.
 
     Returns
     -------
@@ -553,7 +579,8 @@ def close_loop(model, table, candidates, *, groups=None, order=None, alpha=0.05,
     with captured_warnings(messages, "loop"):
         return _close_loop(model, table, candidates, groups, order, alpha, min_gain,
                            max_iterations, generic, exclude, correction, n_folds, seed,
-                           confidence, n_boot, diagnostics, gain_test, n_gain_boot, messages)
+                           confidence, n_boot, diagnostics, gain_test, n_gain_boot, messages,
+                           target_gain)
 
 
 def _candidate_column(c):
@@ -563,7 +590,7 @@ def _candidate_column(c):
 
 def _close_loop(model, table, candidates, groups, order, alpha, min_gain, max_iterations,
                 generic, exclude, correction, n_folds, seed, confidence, n_boot, diagnostics,
-                gain_test, n_gain_boot, messages):
+                gain_test, n_gain_boot, messages, target_gain=False):
     t0 = time.perf_counter()
     if not 0 < alpha < 1:
         raise InputError(f"alpha: expected 0 < alpha < 1, got {alpha!r}")
@@ -616,7 +643,7 @@ def _close_loop(model, table, candidates, groups, order, alpha, min_gain, max_it
         by_col = {}
         for c in pool:
             v = _candidate_column(c)
-            if v is not None:
+            if v is not None and c.applicable(table)[0]:  # only candidates that can be tested
                 by_col.setdefault(v, []).append(c.name)
 
         def twins(c):
@@ -650,6 +677,7 @@ def _close_loop(model, table, candidates, groups, order, alpha, min_gain, max_it
                         raise InputError("non-finite held-out prediction")
                     e1 = _work_rmse(y, pc, transform)
                     row.update(q=q, f_stat=float(fstat), p_value=p, cv_rmse_work=e1,
+                               cv_rmse=float(np.sqrt(np.mean((y - pc) ** 2))),
                                cv_gain=1.0 - e1 / e0 if e0 > 0 else 0.0,
                                cv_gain_low=gboot.gain_low(
                                    s0, working_residual(y, pc, transform), alpha))
@@ -668,6 +696,8 @@ def _close_loop(model, table, candidates, groups, order, alpha, min_gain, max_it
                                 & (scores["cv_gain"].to_numpy(float) >= min_gain))
             if gain_test:
                 scores["passed"] &= scores["cv_gain_low"].to_numpy(float) > 0.0
+            if target_gain:
+                scores["passed"] &= scores["cv_rmse"].to_numpy(float) <= err0.rmse
         structure = (residual_structure(fit.resid, table, fitted=np.log(fit.predict(table))
                                         if transform == "log" else fit.predict(table),
                                         order=order) if diagnostics else None)
@@ -708,7 +738,8 @@ def _close_loop(model, table, candidates, groups, order, alpha, min_gain, max_it
     return LoopResult(iterations, model, fit, initial, err_initial, err0, pred_initial,
                       pred_cv, y, target, time.perf_counter() - t0,
                       {"alpha": alpha, "min_gain": min_gain, "correction": correction,
-                       "n_folds": len(folds), "confidence": confidence, "gain_test": gain_test},
+                       "n_folds": len(folds), "confidence": confidence, "gain_test": gain_test,
+                       "target_gain": target_gain},
                       messages)
 
 

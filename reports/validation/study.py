@@ -41,7 +41,7 @@ from .loop import loop_drilloff, nested_holdout_error
 from .rom import is_rigid
 from .tables import campaign_step_table
 
-__all__ = ["fast_step_table", "fast_calibration_table", "categorical_study", "confounded_table",
+__all__ = ["synthetic_depth_log", "fast_step_table", "fast_calibration_table", "categorical_study", "confounded_table",
            "confounded_study", "virtual_step_table", "calibration_table", "detection_study", "summarise_study",
            "dem_null_study", "affected_steps", "AFFECTED_STEPS", "STUDY_EFFECTS",
            "CALIBRATION_SEEDS"]
@@ -499,3 +499,69 @@ def confounded_study(seeds, calibration, design="bit_change", **loop_kw):
                      "all_named": all(c in names for c in tab.attrs["collinear"]),
                      "sentence": it.confounding or ""})
     return pd.DataFrame(rows)
+
+
+def _ar1(rng, n, corr_rows, sd=1.0):
+    """A stationary AR(1) series with correlation length ``corr_rows`` rows."""
+    phi = float(np.exp(-1.0 / max(corr_rows, 1e-9)))
+    e = rng.normal(0.0, sd * np.sqrt(1.0 - phi ** 2), n)
+    x = np.empty(n)
+    x[0] = rng.normal(0.0, sd)
+    for i in range(1, n):
+        x[i] = phi * x[i - 1] + e[i]
+    return x
+
+
+def synthetic_depth_log(seed, hidden=3.0, top_m=1000.0, length_m=600.0, step_m=0.1524,
+                        n_negative_wob=50, n_rop_sentinel=30):
+    """A depth-indexed field log with a known hidden dependence of ROP on ECD.
+
+    Depth rows every ``step_m`` (as Volve F-14); WOB set-points of 40-140 kN and rpm
+    set-points of 100-180 changed every 10-30 m; ROP from the virtual lab's cutting
+    law (`labdata.virtuallab.drilloff.depth_of_cut_mm`: 216 mm bit, kappa 78,
+    threshold 20 kN, founder 110 kN, UCS 60 MPa) x rpm, times exp(-``hidden`` (ECD -
+    1.30)) (chip hold-down by the circulating density; ECD wanders 1.22-1.38 g/cm3 with
+    a 40 m correlation length, independent of depth) and a 5 % lognormal noise
+    correlated over 3 m. Other curves carry no effect: flow (L/min), standpipe pressure
+    (bar, from the flow), stick-slip (rpm), a shock level, gamma ray (with gaps),
+    torque (kN m). Defects: ``n_negative_wob`` rows with a negative WOB and
+    ``n_rop_sentinel`` ROP values of -999.25.
+
+    Returns
+    -------
+    pandas.DataFrame
+        ``depth_m, rop_m_per_h, wob_kN, rpm, torque_kNm, flow_L_min, spp_bar, ecd_g_cm3,
+        stick_slip_rpm, shock_level, gamma_ray``.
+    """
+    from labdata.virtuallab.drilloff import depth_of_cut_mm
+    rng = np.random.default_rng(seed)
+    depth = top_m + np.arange(int(length_m / step_m)) * step_m
+    n = len(depth)
+
+    def setpoints(lo, hi):
+        out, i = np.empty(n), 0
+        while i < n:
+            k = int(rng.uniform(10.0, 30.0) / step_m)
+            out[i:i + k] = rng.uniform(lo, hi)
+            i += k
+        return out
+    wob = setpoints(40.0, 140.0) * np.exp(rng.normal(0.0, 0.03, n))
+    rpm = setpoints(100.0, 180.0) + rng.normal(0.0, 2.0, n)
+    ecd = 1.30 + _ar1(rng, n, 40.0 / step_m, 0.04)
+    doc = depth_of_cut_mm(wob, 60.0, 108.0, 78.0, 20.0, 110.0)
+    rop = 0.06 * doc * rpm * np.exp(-hidden * (ecd - 1.30)) * \
+        np.exp(_ar1(rng, n, 3.0 / step_m, 0.05))
+    flow = setpoints(2500.0, 4000.0) + rng.normal(0.0, 20.0, n)
+    log = pd.DataFrame({
+        "depth_m": depth, "rop_m_per_h": rop, "wob_kN": wob, "rpm": rpm,
+        "torque_kNm": 0.3 * wob * 0.216 / 3 + 0.02 * doc * 60.0,
+        "flow_L_min": flow, "spp_bar": 160.0 * (flow / 3500.0) ** 1.8 + rng.normal(0, 2, n),
+        "ecd_g_cm3": ecd, "stick_slip_rpm": np.abs(_ar1(rng, n, 20.0 / step_m, 30.0)),
+        "shock_level": rng.integers(0, 3, n).astype(float),
+        "gamma_ray": 60.0 + 40.0 * np.abs(_ar1(rng, n, 15.0 / step_m, 1.0))})
+    gaps = rng.random(n) < 0.2
+    log.loc[gaps, "gamma_ray"] = np.nan
+    log.loc[rng.choice(n, n_negative_wob, replace=False), "wob_kN"] = -rng.uniform(1, 20,
+                                                                                  n_negative_wob)
+    log.loc[rng.choice(n, n_rop_sentinel, replace=False), "rop_m_per_h"] = -999.25
+    return log
