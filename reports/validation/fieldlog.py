@@ -46,7 +46,7 @@ from labdata.errors import FormatError, InputError
 
 from .tables import complete_rom_columns, normalise_units
 
-__all__ = ["FIELD_MNEMONICS", "LAS_UNIT_SYMBOLS", "SENTINELS", "read_depth_log",
+__all__ = ["field_note", "FIELD_MNEMONICS", "LAS_UNIT_SYMBOLS", "SENTINELS", "read_depth_log",
            "depth_log_table", "loop_field_log", "is_depth_log", "FIELD_EXCLUDE"]
 
 # LAS mnemonic -> column stem (the unit is appended from the curve's unit)
@@ -339,4 +339,94 @@ def loop_field_log(log, interval_m=5.0, block_m=50.0, null=None, min_coverage=0.
     for m in notes:
         if m not in res.messages:
             res.messages.append(m)
+    report["note"] = field_note(res, table, report)
     return res, table, report
+
+
+# field curves with a known mechanism: (column prefix, sign of d ROP / d curve, mechanism)
+_MECHANISMS = (
+    ("ecd", -1, "chip hold-down: a denser circulating mud column presses the chips down"),
+    ("annular_pressure", -1, "chip hold-down by the bottom-hole pressure"),
+    ("flow", +1, "hole cleaning: more flow clears the cuttings from under the bit"),
+    ("stick_slip", -1, "stick-slip: torsional vibration lowers the mean depth of cut"),
+    ("shock", -1, "shocks: axial and lateral vibration waste energy and damage cutters"),
+    ("dh_rpm", +1, "downhole rotary speed: more revolutions per hour"),
+    ("gamma_ray", 0, "lithology: gamma ray separates shale from sand, a formation effect"),
+)
+
+
+def _mechanism_words(name, fit):
+    for prefix, sign, why in _MECHANISMS:
+        if name.startswith(prefix):
+            beta = fit.params.get(f"beta_{name}") if fit is not None else None
+            if beta is None or sign == 0:
+                return f"{name}: {why}; credible"
+            if np.sign(beta) == sign:
+                return f"{name}: {why}; the sign agrees, credible"
+            return f"{name}: {why}, but the fitted sign is the opposite: not credible"
+    return None
+
+
+def field_note(res, table, report) -> str:
+    """The closing note: what the loop found on a field log and whether it is physically
+    credible, by rules that a reader can check.
+
+    - nothing found: what the log lacks (rock strength, lithology), so the residual
+      left is most likely formation;
+    - an effect that passed on log ROP but lowers the held-out RMSE in m/h by less than
+      ``min_gain``: it acts on a few slow intervals, not on the log as a whole;
+    - a named variable that follows depth (|r| >= 0.95 with depth: annular pressure and
+      temperature rise with depth by hydrostatics and the geothermal gradient): a
+      trend with depth (formation, compaction, bit wear), not that variable's physics;
+    - three or more outlying intervals at the same ROP (within 5 %): a controlled
+      drilling rate, which no bit-rock model should explain;
+    - a curve with a known mechanism (`_MECHANISMS`: ECD and annular pressure hold the
+      chips down, flow cleans, stick-slip and shocks waste energy...): whether the
+      fitted sign agrees.
+    """
+    y = res.y
+    parts = [f"held-out RMSE {res.error_initial.rmse:.3g} -> {res.error_final.rmse:.3g} m/h "
+             f"(median ROP {np.median(y):.3g} m/h)"]
+    min_gain = res.settings.get("min_gain", 0.1)
+    depth = table["depth_m"].to_numpy(float)
+    if not res.found:
+        parts.append("no curve of the log explains the residual; the log carries neither "
+                     "the rock's strength nor its lithology beyond gamma ray, so what is left "
+                     "is most likely formation, which a bit-rock model with one rock cannot "
+                     "predict")
+    for it in res.iterations:
+        if it.effect is None:
+            continue
+        g = 1.0 - it.error_after.rmse / it.error_before.rmse
+        words = [f"{it.named}: held-out RMSE in m/h lower by {100 * g:.0f} % (on log ROP "
+                 f"by {100 * it.cv_gain:.0f} %)"]
+        if g < min_gain:
+            words.append(f"in m/h that is below the {100 * min_gain:.0f} % the loop acts on: "
+                         "the gain on log ROP does not carry over to the rate as drilled, so "
+                         "it is not a credible effect on ROP")
+        elif it.kind == "generic":
+            m = _mechanism_words(it.effect.split(":", 1)[1], res.fit)
+            if m:
+                words.append(m)
+        trend = []
+        for n in (it.named or "").split(" or "):
+            col = "cum_depth_m" if n == "bit_wear" else n
+            if col in table.columns and pd.api.types.is_numeric_dtype(table[col]):
+                v = table[col].to_numpy(float)
+                if np.std(v) > 0 and abs(np.corrcoef(v, depth)[0, 1]) >= 0.95:
+                    trend.append(n)
+        if trend:
+            words.append(f"{', '.join(trend)} follow(s) depth (|r| >= 0.95): annular pressure "
+                         "and temperature rise with depth by hydrostatics and the geothermal "
+                         "gradient, so this is a trend with depth (formation, compaction or "
+                         "bit wear), not the physics of those curves; not credible as named")
+        parts.append("; ".join(words))
+    rops = np.array([o["rop_m_per_h"] for o in report.get("outliers", [])])
+    if len(rops) >= 3:
+        ref = np.median(rops)
+        near = int(np.sum(np.abs(rops - ref) <= 0.05 * ref))
+        if near >= 3:
+            parts.append(f"{near} outlying intervals sit at the same ROP (about {ref:.3g} m/h, "
+                         "far below the model): a controlled drilling rate (ROP limited by the "
+                         "driller), which the model cannot and should not explain")
+    return ". ".join(parts)

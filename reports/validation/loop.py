@@ -270,6 +270,8 @@ class LoopResult:
                 lines.append(f"outlying interval at {o['depth_m']:.1f} m: ROP "
                              f"{o['rop_m_per_h']:.3g} m/h, held-out residual "
                              f"{o['residual_m_per_h']:+.3g} m/h (kept)")
+            if fl.get("note"):
+                lines.append(f"closing note: {fl['note']}")
         for it in self.iterations:
             if it.effect is None:
                 lines.append(f"iteration {it.index}: nothing passes")

@@ -48,10 +48,19 @@ def test_hidden_ecd_dependence_is_found(synthetic):
     span = tab.groupby("run")["depth_top_m"].agg(lambda d: d.max() - d.min())
     assert (span < 50.0).all() and tab["run"].nunique() == rep["blocks"] == 12
     assert res.settings["n_folds"] == 10 and res.settings["target_gain"]
+    assert "chip hold-down" in rep["note"] and "the sign agrees, credible" in rep["note"]
     # flow and spp arrived converted (L/min -> US gpm, bar -> psi)
     raw = synthetic_depth_log(44_000)
     assert log["flow_gpm"].iloc[0] == pytest.approx(raw["flow_L_min"].iloc[0] / 3.785411784)
     assert log["spp_psi"].iloc[0] == pytest.approx(raw["spp_bar"].iloc[0] * 14.503773773)
+
+
+def test_wrong_sign_is_called_not_credible():
+    """ROP rising with ECD (against chip hold-down): found, but the note says so."""
+    res, _, rep = loop_field_log(synthetic_depth_log(44_003, hidden=-3.0), diagnostics=False,
+                                 n_boot=50)
+    assert res.iterations[0].named == "ecd_g_cm3"
+    assert "fitted sign is the opposite: not credible" in rep["note"]
 
 
 def test_effect_free_log_reports_nothing():
@@ -104,5 +113,6 @@ def test_volve_logs_run_to_a_conclusion(n):
     assert rep["mnemonics"]["rop_m_per_h"].startswith("ROP5")
     assert rep["intervals_used"] >= 0.8 * rep["intervals"]
     assert "field log" in res.summary() and "masked values" in res.summary()
+    assert rep["note"].startswith("held-out RMSE") and "closing note" in res.summary()
     assert not any("Warning:" in m and "loop:" not in m and "input:" not in m
                    for m in res.messages)
