@@ -71,7 +71,9 @@ def _frames(loop, result):
                          f"{z['ci_high']:.4g}]" for z in (it.size or []))
         rows.append({"loop": loop, "target": result.target, "iteration": it.index,
                      "effect": it.effect or "none passes",
-                     "named": it.named or "none passes", "mechanism": it.mechanism,
+                     "named": it.named or "none passes",
+                     "role": getattr(it, "role", None),
+                     "confounding": getattr(it, "confounding", None), "mechanism": it.mechanism,
                      "change": it.change, "p_value": it.p_value, "p_adjusted": it.p_adjusted,
                      "cv_gain": it.cv_gain, "size": size, "rmse_before": it.error_before.rmse,
                      "rmse_after": None if it.error_after is None else it.error_after.rmse})
@@ -106,6 +108,8 @@ def _render_all(s, loops, max_figures):
     its, errs, scores = [], [], []
     for stem, what, result, _ in loops:
         s.text(f"{what}: {result.conclusion}.")
+        for m in getattr(result, "messages", ()):
+            s.text(f"{what}: {m}", "note")
         a, b, c = _frames(stem, result)
         its.append(a)
         errs.append(b)

@@ -9,9 +9,6 @@ standard units, so beta = -3 sd(ECD) exactly in the noise-free limit; tolerance 
 (the noise and the 5 m medians).
 """
 import json
-import subprocess
-import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -22,7 +19,6 @@ from reports.validation.study import synthetic_depth_log
 from reports.validation_cli import loop_report
 from tests.conftest import REAL_DATA, needs_real
 
-REPO = Path(__file__).resolve().parents[2]
 VOLVE = REAL_DATA / "drilling" / "volve_f14"
 
 
@@ -69,15 +65,18 @@ def test_effect_free_log_reports_nothing():
     assert res.found == [] and "none is forced" in res.conclusion
 
 
-def test_cli_on_a_depth_log_csv(synthetic):
-    out = subprocess.run([sys.executable, "-m", "reports.cli", "loop", str(synthetic), "--json"],
-                         capture_output=True, text=True, cwd=REPO,
-                         env={"PYTHONPATH": str(REPO), "PATH": "/usr/bin:/bin"}, timeout=300)
-    assert out.returncode == 0, out.stderr
-    assert "Warning" not in out.stderr
-    d = json.loads(out.stdout)
+def test_cli_on_a_depth_log_csv(synthetic, capsys):
+    from reports.cli import main
+    assert main(["loop", str(synthetic), "--json"]) == 0
+    out = capsys.readouterr()
+    assert "Warning" not in out.err
+    d = json.loads(out.out)
     assert d["named"] == ["ecd_g_cm3"] and d["error_unit"] == "m_per_h"
     assert d["settings"]["field_log"]["masked"]["wob_kN"]["negative"] == 50
+    # a bad option is a message without traceback, exit 2
+    assert main(["loop", str(synthetic), "--model", "poly8"]) == 2
+    err = capsys.readouterr().err
+    assert "runs with the rom model only" in err and "Traceback" not in err
 
 
 def test_field_log_errors():
