@@ -295,13 +295,12 @@ def generic_candidates(table, model, claimed=(), exclude=(), groups=None,
             continue
         col = table[c]
         if not _is_number_column(col):
-            if not rom_like:  # formula models take numeric terms only
-                continue
             levels = col.astype(str).where(col.notna(), "<missing>").nunique()
             if not 2 <= levels <= max_levels:
                 continue
             out.append(Candidate(f"group:{c}", f"an unmodelled difference between the levels "
-                                 f"of {c}", f"factor exp(b[{c}]) per level (sum to zero)",
+                                 f"of {c}", f"factor exp(b[{c}]) per level" if rom_like else
+                                 f"+ offset per level of {c} (sum to zero)",
                                  (c,), f"group:{c}", (), kind="group",
                                  check=_identifier_check(c, groups),
                                  role=column_role(c, col)))

@@ -4,7 +4,10 @@
 response surface (the thesis's 8-term K or C polynomial, `damper.surfaces`) or
 any fitted relation like the bit-rock ROM: fit, predict, residuals, nested
 extension by one more term. An effect added to a formula model is a term of
-the formula (for example a preload term in a damper surface).
+the formula (for example a preload term in a damper surface), or a group effect
+of a categorical column (``group:<col>``: sum-to-zero offsets, one per level but
+the last, coded from the rows the model is fitted on; a level absent there
+predicts no offset, so a held-out batch is never predicted from its own rows).
 """
 from __future__ import annotations
 
@@ -59,6 +62,7 @@ class FormulaModel:
     rhs: str
     terms: tuple = ()
     log: bool = False
+    groups: tuple = ()
 
     name = "formula"
 
@@ -72,7 +76,10 @@ class FormulaModel:
         return f"{lhs} ~ " + " + ".join([self.rhs, *self.terms])
 
     def with_effect(self, term):
-        """A copy with one more formula term (``generic:<col>`` adds the column)."""
+        """A copy with one more formula term (``generic:<col>`` adds the column,
+        ``group:<col>`` a group effect of a categorical column)."""
+        if term.startswith("group:"):
+            return replace(self, groups=self.groups + (term.split(":", 1)[1],))
         if term.startswith("generic:"):
             term = term.split(":", 1)[1]
         return replace(self, terms=self.terms + (term,))
@@ -90,10 +97,10 @@ class FormulaModel:
                     cols.update(_names_in(f.name()))
         if {"x", "y"} & cols:
             cols.update({"amplitude_mm", "frequency_hz"})
-        return cols
+        return cols | set(self.groups)
 
     def describe(self) -> list[str]:
-        return [self.formula]
+        return [self.formula] + [f"group offsets by {g} (sum to zero)" for g in self.groups]
 
     def _design(self, table, return_type):
         """``(data, y, X)``: the table with x, y added and infinities as missing, and
@@ -114,6 +121,9 @@ class FormulaModel:
         """Held-out predictions over ``folds``: the design matrix is built once and
         each fold is an ordinary least-squares solve (the same numbers as refitting
         the formula, for the stateless terms of a response surface)."""
+        if self.groups:  # the group coding follows each fold's training rows
+            from .crossval import cv_predict as refit_predict
+            return refit_predict(_Refit(self), table, folds)
         _, yv, xm = self._design(table, "matrix")
         yv = np.asarray(yv, float).ravel()
         xm = np.asarray(xm, float)
@@ -141,8 +151,55 @@ class FormulaModel:
         if len(y) <= design.shape[1]:
             raise InputError(f"formula {self.formula!r}: {len(y)} rows for "
                              f"{design.shape[1]} terms; need more rows than terms")
+        if self.groups:
+            return _fit_with_groups(self, data, y, design)
         res = smf.ols(self.formula, data=data).fit()
         return FormulaFit(model=self, results=res, n=int(res.nobs))
+
+
+@dataclass(frozen=True)
+class _Refit:
+    """A formula model seen by `reports.validation.crossval.cv_predict` without its own
+    ``cv_predict`` (fold by fold refits)."""
+
+    model: FormulaModel
+
+    def fit(self, table):
+        return self.model.fit(table)
+
+
+def _group_columns(table, groups, levels):
+    """Sum-to-zero columns of the group effects for ``levels`` (per group: the levels
+    of the fitted rows); a level not among them gets a row of zeros."""
+    from .rom import group_labels
+    cols, names = [], []
+    for g in groups:
+        lab = group_labels(table[g])
+        lv = levels[g]
+        for j, level in enumerate(lv[:-1]):
+            cols.append((lab == level).astype(float) - (lab == lv[-1]).astype(float))
+            names.append(f"group[{g}={level}]")
+    return (np.column_stack(cols) if cols else np.zeros((len(table), 0))), names
+
+
+def _fit_with_groups(model, data, y, design):
+    import statsmodels.api as sm
+
+    from .rom import group_labels, group_levels
+    for g in model.groups:
+        if g not in data.columns:
+            raise InputError(f"group effect: the table has no {g!r} column")
+    levels = {g: group_levels(group_labels(data[g])) for g in model.groups}
+    gx, gnames = _group_columns(data, model.groups, levels)
+    x = np.column_stack([np.asarray(design, float), gx])
+    names = list(design.columns) + gnames
+    if len(y) <= x.shape[1]:
+        raise InputError(f"formula {model.formula!r} with group effects: {len(y)} rows for "
+                         f"{x.shape[1]} terms; need more rows than terms")
+    import pandas as pd
+    res = sm.OLS(np.asarray(y, float).ravel(), pd.DataFrame(x, columns=names)).fit()
+    return FormulaFit(model=model, results=res, n=int(res.nobs),
+                      design_info=design.design_info, levels=levels)
 
 
 def _names_in(expr):
@@ -157,6 +214,8 @@ class FormulaFit:
     model: FormulaModel
     results: object
     n: int
+    design_info: object = None
+    levels: dict = None
 
     @property
     def n_free(self) -> int:
@@ -176,6 +235,14 @@ class FormulaFit:
 
     def predict(self, table) -> np.ndarray:
         """Predicted target for the rows of ``table`` (target units)."""
+        if self.model.groups:
+            import patsy
+            data = _with_xy(table)
+            (x,) = patsy.build_design_matrices([self.design_info], data, NA_action="raise")
+            gx, _ = _group_columns(data, self.model.groups, self.levels)
+            p = np.column_stack([np.asarray(x, float), gx]) @ \
+                np.asarray(self.results.params, float)
+            return np.exp(p) if self.model.log else p
         p = np.asarray(self.results.predict(_with_xy(table)), dtype=float)
         return np.exp(p) if self.model.log else p
 

@@ -413,13 +413,20 @@ def _group_size(fit, cand, confidence):
     """Per-level offsets of a group effect on the working scale, with t intervals (the
     last level's offset is minus the sum of the others)."""
     col = cand.needs[0]
-    levels = fit.params.get(f"_lv_{col}") or ()
-    free = [f"group_{col}_{j}" for j in range(len(levels)) if f"group_{col}_{j}" in fit.params]
-    if not free or not hasattr(fit, "cov"):
-        return []
-    idx = [fit.free.index(n) for n in free]
-    cov = fit.cov()[np.ix_(idx, idx)]
-    est = np.array([fit.params[n] for n in free])
+    if getattr(fit, "levels", None) is not None:  # a formula model (statsmodels OLS)
+        levels = fit.levels.get(col, ())
+        free = [f"group[{col}={lev}]" for lev in levels[:-1]]
+        cov = np.asarray(fit.results.cov_params().loc[free, free], float)
+        est = np.array([fit.params[n] for n in free])
+    else:
+        levels = fit.params.get(f"_lv_{col}") or ()
+        free = [f"group_{col}_{j}" for j in range(len(levels))
+                if f"group_{col}_{j}" in fit.params]
+        if not free or not hasattr(fit, "cov"):
+            return []
+        idx = [fit.free.index(n) for n in free]
+        cov = fit.cov()[np.ix_(idx, idx)]
+        est = np.array([fit.params[n] for n in free])
     t = stats.t.ppf(0.5 + confidence / 2, max(fit.n - fit.n_free, 1))
     out = []
     for j, lev in enumerate(levels):

@@ -86,3 +86,33 @@ def test_categorical_study_50_campaigns(fast_cal):
     assert hit["batch_named"].mean() >= 0.9, hit.to_string()
     null = categorical_study(range(51_000, 51_050), fast_cal, batch_offset=None, decoys=True)
     assert null["any_effect"].mean() <= 0.05, null.to_string()
+
+
+def test_formula_model_group_effect_and_unseen_level():
+    """A damper-style table: stiffness with an operator offset of +0.3 kN/mm for one of
+    three operators, and a decoy rig label. Sum-to-zero offsets, unweighted: the
+    reference is (-0.1, +0.2, -0.1) kN/mm."""
+    import pandas as pd
+
+    from reports.validation.formula import FormulaModel
+    from reports.validation.loop import loop_surface
+    rng = np.random.default_rng(40_300)
+    n = 36
+    t = pd.DataFrame({"x": rng.uniform(0.5, 2.0, n), "y": rng.uniform(4.0, 19.0, n),
+                      "operator": np.array(["ann", "bob", "cy"])[np.arange(n) % 3],
+                      "rig": np.array(["r1", "r2"])[rng.integers(0, 2, n)]})
+    t["stiffness_kN_mm"] = 1 + 0.5 * t.x + 0.1 * t.y + np.where(t.operator == "bob", 0.3, 0.0) \
+        + rng.normal(0.0, 0.05, n)
+    res = loop_surface(t, "stiffness_kN_mm", rhs="x + y", n_boot=50)
+    assert res.found == ["group:operator"]
+    size = {s["parameter"]: s for s in res.iterations[0].size}
+    for lev, ref in (("ann", -0.1), ("bob", 0.2), ("cy", -0.1)):
+        s = size[f"offset[operator={lev}]"]
+        assert s["ci_low"] < ref < s["ci_high"], (lev, s)
+    # a level the fit never saw predicts no offset: the grand mean of the levels
+    fit = FormulaModel("stiffness_kN_mm", "x + y", groups=("operator",)).fit(t)
+    new = t.iloc[:1].assign(operator="dee")
+    base = FormulaModel("stiffness_kN_mm", "x + y + C(operator, Sum)").fit(t)
+    assert fit.predict(new)[0] == pytest.approx(
+        base.results.params["Intercept"] + base.results.params["x"] * new.x.iloc[0]
+        + base.results.params["y"] * new.y.iloc[0], rel=1e-9)
