@@ -54,17 +54,21 @@ set-up) / identifier; candidates collinear within the data are named together.
 (columns tool_stiffness_N_m, tool_damping_N_s_m of INPUT and --calibration, or
 the stiffness_N_m / damping_N_s_m per compliance setting of --dem-sweep).
 
-JSON fields: target, conclusion, found (effects added, in order), n_rows,
-elapsed_s, model (the final model's laws or formula), settings (alpha, min_gain,
-correction, n_folds, confidence), error_initial / error_final (held-out rmse, mae,
-max with *_ci bootstrap intervals, target units), iterations: each with
+JSON fields: target, conclusion, found (effects added, in order), named (each
+iteration's 'A or B ...'), n_rows, elapsed_s, model (the final model's laws or
+formula), settings (alpha, min_gain, correction, n_folds, confidence, target_gain,
+field_log), error_unit (the target's own unit as read), units (target as read,
+unit, factor, conversions), messages (library warnings and assumptions in the
+loop's words), error_initial / error_final (held-out rmse, mae, max with *_ci
+bootstrap intervals, in error_unit), iterations: each with
 iteration, effect (null = nothing passed), named ('A' or 'A or B' when the data
 cannot tell B from A), alternatives, confounded (collinear candidates), confounding
 (the sentence: what the design cannot separate and which experiment would), role, kind, mechanism, change, p_value,
 p_adjusted (Holm or BH), cv_gain (relative held-out RMSE reduction on the working
 scale), size (parameter, estimate, ci_low, ci_high), error_before, error_after,
-candidates (every candidate's q, f_stat, p_value, p_adjusted, cv_rmse_work,
-cv_gain, cv_gain_low (bootstrap lower bound), applicable, reason, passed);
+candidates (every candidate's kind, role, confounded_with, q, f_stat, p_value,
+p_adjusted, cv_rmse_work, cv_gain, cv_gain_low (bootstrap lower bound), cv_rmse
+(held-out RMSE in the model's target units), applicable, reason, passed);
 final_sizes: each added effect's parameters refitted together in the final model
 (effect, parameter, estimate, ci_low, ci_high).
 """

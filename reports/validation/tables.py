@@ -129,7 +129,9 @@ def campaign_step_table(records, windows="detect", order=None, **analyse_kwargs)
         for k, v in rec.meta.items():
             if k in st.columns or k in ("run",):
                 continue
-            if isinstance(v, (int, float, str, bool)) and not isinstance(v, bool):
+            if isinstance(v, bool):  # a yes/no key is a categorical candidate
+                st[k] = str(v)
+            elif isinstance(v, (int, float, str)):
                 st[k] = v
         st["run_order"] = rank[name]
         # depth drilled in each step: its ROP x duration, scaled so that the run's steps add
