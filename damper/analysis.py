@@ -18,7 +18,7 @@ import pandas as pd
 from labdata.errors import BitrockError, InputError
 
 from .conditioning import MIN_CYCLES, FREQUENCY_TOLERANCE, Conditioned, condition
-from .diagnostics import record_diagnostics
+from .diagnostics import Diagnostic, record_diagnostics
 from .estimators import METHODS, Estimate, estimate_all
 
 __all__ = ["RecordAnalysis", "analyze_arrays", "analyze_record", "analyze_records",
@@ -26,7 +26,10 @@ __all__ = ["RecordAnalysis", "analyze_arrays", "analyze_record", "analyze_record
 
 HEADLINE_METHOD = "harmonic"
 # diagnostics whose flag means "this element is not a linear spring-damper here"
-FLAG_DIAGNOSTICS = ("force_distortion", "restoring_force", "coulomb_friction", "agreement")
+FLAG_DIAGNOSTICS = ("force_distortion", "restoring_force", "coulomb_friction", "yield_friction",
+                    "agreement")
+# quality diagnostics (not nonlinearity): the record's QC notes as diagnostics
+QC_DIAGNOSTICS = ("frequency_metadata", "cycle_count", "sampling", "metadata_estimated")
 _META_COPY = ("element", "rings", "preload_kn", "batch", "temperature_c", "run", "record")
 
 
@@ -48,6 +51,8 @@ class RecordAnalysis:
         Per-record diagnostics.
     restoring_force_terms : dict
         Term table of the restoring-force fit (``results``: statsmodels results).
+    model_fit : damper.models.ModelSelection or None
+        Force laws fitted to the measured force (``analyze_arrays(..., model=...)``).
     """
 
     name: str
@@ -57,6 +62,7 @@ class RecordAnalysis:
     estimates: dict
     diagnostics: dict = field(default_factory=dict)
     restoring_force_terms: dict = field(default_factory=dict)
+    model_fit: object = None
 
     @property
     def stiffness_kN_mm(self) -> float:
@@ -91,6 +97,8 @@ class RecordAnalysis:
                   "commanded_amplitude_mm": self.meta.get("amplitude_mm"),
                   "metadata_frequency_hz": self.meta.get("frequency_hz"),
                   "mean_force_kN": c.mean_force_kN, "cycles": c.n_cycles,
+                  "ramp_up_cycles": c.dropped_cycles.get("ramp_up", 0),
+                  "ramp_down_cycles": c.dropped_cycles.get("ramp_down", 0),
                   "sample_rate_hz": c.sample_rate_hz})
         h = self._headline()
         r["stiffness_kN_mm"] = h.stiffness_kN_mm
@@ -166,7 +174,7 @@ def analyze_arrays(time_s, displacement_mm, force_kN, *, velocity_mm_s=None, met
                    name=None, source="<arrays>", methods=METHODS, correct_skew=True,
                    correct_fixture=True, min_cycles=MIN_CYCLES,
                    frequency_tolerance=FREQUENCY_TOLERANCE, diagnostics=True,
-                   joint_extra_terms=()) -> RecordAnalysis:
+                   joint_extra_terms=(), strict=False, model=None) -> RecordAnalysis:
     """Analyse one test given as arrays.
 
     Parameters
@@ -187,13 +195,18 @@ def analyze_arrays(time_s, displacement_mm, force_kN, *, velocity_mm_s=None, met
     correct_skew, correct_fixture : bool
         Apply the metadata's channel skew / fixture mass.
     min_cycles : int
-        Fewest whole steady cycles accepted. [-]
+        Fewest whole steady cycles accepted (default 2; fewer than 5 get a QC warning). [-]
     frequency_tolerance : float
-        Allowed relative disagreement of data and metadata frequency. [-]
+        Relative disagreement of data and metadata frequency beyond which QC warns. [-]
     diagnostics : bool
         Run the per-record diagnostics.
     joint_extra_terms : sequence of str
         Extra regressors of the joint least-squares fit.
+    strict : bool
+        Refuse a metadata frequency mismatch and a record of fewer than 5 steady cycles.
+    model : str, optional
+        Also fit a force law to the measured force: ``linear``, ``bingham``, ``dahl``,
+        ``boucwen`` or ``auto`` (see `damper.models`); stored in ``model_fit``.
 
     Returns
     -------
@@ -214,7 +227,8 @@ def analyze_arrays(time_s, displacement_mm, force_kN, *, velocity_mm_s=None, met
                      channel_skew_s=(skew or 0.0) if correct_skew else 0.0,
                      fixture_mass_kg=(mass or 0.0) if correct_fixture else 0.0,
                      min_cycles=min_cycles, frequency_tolerance=frequency_tolerance,
-                     commanded_amplitude_mm=_meta_float(meta, "amplitude_mm", name), name=name)
+                     commanded_amplitude_mm=_meta_float(meta, "amplitude_mm", name), name=name,
+                     strict=strict)
     est = estimate_all(cond, methods=methods, extra_terms=joint_extra_terms) \
         if "joint_ls" in methods else estimate_all(cond, methods=methods)
     diags, terms = ({}, {})
@@ -222,7 +236,55 @@ def analyze_arrays(time_s, displacement_mm, force_kN, *, velocity_mm_s=None, met
         diags, terms = record_diagnostics(
             cond, est, commanded_amplitude_mm=_meta_float(meta, "amplitude_mm", name),
             skew_recorded=("channel_skew_s" in meta and correct_skew))
-    return RecordAnalysis(name, source, meta, cond, est, diags, terms)
+    diags.update(quality_diagnostics(cond, meta))
+    out = RecordAnalysis(name, source, meta, cond, est, diags, terms)
+    if model:
+        from .models import fit_force_law
+        out.model_fit = fit_force_law(time_s, displacement_mm, force_kN, cond, model=model,
+                                      velocity_mm_s=velocity_mm_s)
+    return out
+
+
+def quality_diagnostics(cond: Conditioned, meta: dict) -> dict:
+    """The conditioning's QC notes as diagnostics (never nonlinearity flags).
+
+    ``frequency_metadata`` (value: data minus metadata frequency, % of the metadata one),
+    ``cycle_count`` (value: steady cycles kept; flagged below the reliable count),
+    ``sampling`` (value: samples a drive cycle at the input rate) and ``metadata_estimated``
+    (value: how many of frequency, amplitude, preload the metadata lacked and the data gave).
+    """
+    notes = {code: msg for code, _, msg in cond.qc}
+    out = {}
+    fm = cond.metadata_frequency_hz
+    if fm:
+        rel = 100 * (cond.frequency_hz - fm) / fm
+        out["frequency_metadata"] = Diagnostic(
+            "frequency_metadata", float(rel), "pct", "frequency_mismatch" in notes,
+            notes.get("frequency_mismatch",
+                      f"drive frequency {cond.frequency_hz:.6g} Hz from the data, "
+                      f"{rel:+.2f} % from the metadata's {fm:.6g} Hz"))
+    n = cond.n_cycles
+    ramps = (f"{cond.dropped_cycles.get('ramp_up', 0)} ramp-up/rest and "
+             f"{cond.dropped_cycles.get('ramp_down', 0)} ramp-down cycles excluded")
+    out["cycle_count"] = Diagnostic(
+        "cycle_count", float(n), "cycles", "few_cycles" in notes,
+        (notes["few_cycles"] if "few_cycles" in notes else f"{n} whole steady cycles")
+        + f"; {ramps}")
+    spc = cond.sample_rate_hz * cond.decimation / cond.frequency_hz
+    out["sampling"] = Diagnostic(
+        "sampling", float(spc), "samples_per_cycle", "few_samples_per_cycle" in notes,
+        notes.get("few_samples_per_cycle", f"{spc:.4g} samples a drive cycle"))
+    missing = [k for k in ("frequency_hz", "amplitude_mm", "preload_kn")
+               if _meta_float(meta, k, "record") is None]
+    if missing:
+        est = {"frequency_hz": f"{cond.frequency_hz:.6g} Hz",
+               "amplitude_mm": f"{cond.amplitude_mm:.5g} mm",
+               "preload_kn": f"{cond.mean_force_kN:.5g} kN (mean force)"}
+        out["metadata_estimated"] = Diagnostic(
+            "metadata_estimated", float(len(missing)), "count", False,
+            "metadata lack " + ", ".join(missing) + "; estimated from the data: "
+            + ", ".join(f"{k} = {est[k]}" for k in missing))
+    return out
 
 
 def analyze_record(record, **kwargs) -> RecordAnalysis:

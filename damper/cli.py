@@ -73,9 +73,13 @@ def load_actuator_records(paths):
 def _analyse(paths, args):
     from .analysis import analyze_records
     records, failures = load_actuator_records(paths)
+    if args.min_cycles < 2:
+        raise InputError(f"--min-cycles {args.min_cycles}: at least 2 whole cycles are needed "
+                         "for an interval")
     analyses, bad = analyze_records(records, min_cycles=args.min_cycles,
                                     correct_skew=not args.no_skew_correction,
-                                    correct_fixture=not args.no_fixture_correction)
+                                    correct_fixture=not args.no_fixture_correction,
+                                    strict=args.strict, model=getattr(args, "model", None))
     failures += bad
     if not analyses:
         if failures:
@@ -204,8 +208,13 @@ def _common(p):
     p.add_argument("paths", nargs="+", metavar="FILE_OR_FOLDER",
                    help="actuator files (.csv/.txt/.lvm/.tdms) or campaign folders")
     p.add_argument("--json", action="store_true", help="print one JSON document (see below)")
-    p.add_argument("--min-cycles", type=int, default=5,
-                   help="fewest whole steady-state cycles a record must hold (default 5)")
+    p.add_argument("--min-cycles", type=int, default=2,
+                   help="fewest whole steady-state cycles a record must hold (default 2, what "
+                        "the estimators need; fewer than 5 get a QC warning and wide intervals)")
+    p.add_argument("--strict", action="store_true",
+                   help="refuse a record whose drive frequency disagrees with its metadata by "
+                        "more than 2 %% or that holds fewer than 5 steady cycles (default: a "
+                        "QC warning with the numbers)")
     p.add_argument("--no-skew-correction", action="store_true",
                    help="ignore channel_skew_s in the metadata")
     p.add_argument("--no-fixture-correction", action="store_true",
@@ -227,6 +236,11 @@ def register(subparsers) -> None:
                        formatter_class=raw)
     _common(a)
     a.add_argument("--figures", metavar="DIR", help="save a hysteresis-loop PNG per record")
+    a.add_argument("--model", choices=("linear", "bingham", "dahl", "boucwen", "auto"),
+                   default=None, help="also fit a force law to the measured force "
+                   "(scipy.optimize.least_squares): linear spring-dashpot, Bingham (Coulomb + "
+                   "viscous), Dahl, Bouc-Wen, or auto (the simplest law the data support); "
+                   "reports NRMSE of the peak force and parameter intervals")
     a.set_defaults(func=_cmd_analyze)
     s = sub.add_parser("surface", help="fit the 8-term response surface (or a formula) to K "
                        "or C", description="Analyse the records, then fit a response surface "

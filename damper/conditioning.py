@@ -50,8 +50,11 @@ __all__ = ["Conditioned", "condition", "estimate_frequency", "velocity_from_disp
            "correct_channel_skew", "cycle_samples", "zero_phase_filter", "sos_response",
            "MIN_CYCLES", "FREQUENCY_TOLERANCE"]
 
-MIN_CYCLES = 5
-FREQUENCY_TOLERANCE = 0.02  # relative disagreement allowed between data and metadata
+MIN_CYCLES = 2              # whole steady cycles the estimators need (intervals: n - 1 df)
+RELIABLE_CYCLES = 5         # fewer steady cycles than this get a QC warning
+FREQUENCY_TOLERANCE = 0.02  # relative data/metadata disagreement beyond which QC warns
+MIN_SAMPLES_PER_CYCLE = 8   # below this the drive's harmonics cannot be resolved: refused
+FEW_SAMPLES_PER_CYCLE = 20  # below this (after the low-pass) a QC note says so
 _GAP_FACTOR = 1.5           # an interval this many times the median one is a gap
 _JITTER_TOL = 1e-3          # relative spread of intervals that calls for resampling
 
@@ -94,9 +97,16 @@ class Conditioned:
         Filtered displacement [mm] and velocity [mm/s] before decimation (sample ``j`` of the
         decimated grid is sample ``j * decimation`` here).
     dropped_cycles : dict
-        Counts of cycles dropped, by reason.
+        Counts of cycles dropped, by reason (``ramp_up``: start-up / rest cycles before the
+        steady plateau of the amplitude envelope, ``ramp_down``: tapering cycles after it,
+        ``off_amplitude``: cycles inside the plateau off its amplitude, ``edge``, ``invalid``).
     steps : list of str
         Processing steps applied, in order.
+    metadata_frequency_hz : float or None
+        Drive frequency the metadata gave (only compared with the data). [Hz]
+    qc : list of (str, str, str)
+        ``(code, severity, message)`` quality notes (frequency mismatch, few cycles, few
+        samples a cycle, metadata estimated from the data).
     """
 
     time_s: np.ndarray
@@ -124,6 +134,8 @@ class Conditioned:
     dropped_cycles: dict = field(default_factory=dict)
     steps: list = field(default_factory=list)
     name: str = "record"
+    metadata_frequency_hz: float = None
+    qc: list = field(default_factory=list)
     _trig: tuple = field(default=None, repr=False)
     # per-cycle [1, cos, sin] fits of displacement and force on the kept cycles, computed by
     # `condition` with exactly the harmonic estimator's regressors (None: not shared)
@@ -451,7 +463,7 @@ def _harmonic_design(t, omega, poly=0):
     return np.column_stack(cols)
 
 
-def estimate_frequency(time_s, x, f_min_hz=0.5):
+def estimate_frequency(time_s, x, f_min_hz=None):
     """Drive frequency of a (uniformly sampled) displacement record.
 
     Parameters
@@ -460,8 +472,9 @@ def estimate_frequency(time_s, x, f_min_hz=0.5):
         Uniform sample times. [s]
     x : ndarray
         Displacement. [mm]
-    f_min_hz : float
-        Lowest frequency searched (drift lies below). [Hz]
+    f_min_hz : float, optional
+        Lowest frequency searched; default 1.5 cycles over the record (slower content is drift,
+        not a drive: no fixed floor in Hz). [Hz]
 
     Returns
     -------
@@ -475,7 +488,9 @@ def estimate_frequency(time_s, x, f_min_hz=0.5):
     -----
     Peak of the Hann-windowed, twice zero-padded spectrum of the linearly detrended record,
     refined by parabolic interpolation of the log magnitude (error well below 1e-3 of a bin
-    for a clean peak). `condition` refines it further by Gauss-Newton on the steady cycles.
+    for a clean peak of constant amplitude). A tapered or transient envelope shifts this peak
+    (by a fraction of a bin): `condition` re-estimates the frequency by a sine fit over the
+    steady cycles only, which the envelope does not bias.
     """
     n = len(x)
     dt = (time_s[-1] - time_s[0]) / (n - 1)
@@ -486,6 +501,8 @@ def estimate_frequency(time_s, x, f_min_hz=0.5):
     win = _hann(n)
     spec = np.abs(rfft(xd * win, nfft))
     freqs = np.arange(len(spec)) / (nfft * dt)
+    if f_min_hz is None:
+        f_min_hz = 1.5 / max(n * dt, 1e-300)
     spec[freqs < f_min_hz] = 0.0
     k = int(np.argmax(spec))
     shift = 0.0
@@ -591,7 +608,7 @@ def _as_float(a, what, name):
 def condition(time_s, displacement_mm, force_kN, *, frequency_hz=None, velocity_mm_s=None,
               channel_skew_s=0.0, fixture_mass_kg=0.0, min_cycles=MIN_CYCLES,
               frequency_tolerance=FREQUENCY_TOLERANCE, commanded_amplitude_mm=None,
-              name="record"):
+              name="record", strict=False):
     """Condition one actuator test.
 
     Parameters
@@ -603,7 +620,8 @@ def condition(time_s, displacement_mm, force_kN, *, frequency_hz=None, velocity_
     force_kN : array
         Load-cell force, same sign convention. [kN]
     frequency_hz : float, optional
-        Drive frequency from the metadata; checked against the data. [Hz]
+        Drive frequency from the metadata; only compared with the one estimated from the data
+        (a mismatch is a QC warning with the number; refused in ``strict`` mode). [Hz]
     velocity_mm_s : array, optional
         Measured velocity (filtered like the other channels); derived when absent. [mm/s]
     channel_skew_s : float
@@ -613,11 +631,14 @@ def condition(time_s, displacement_mm, force_kN, *, frequency_hz=None, velocity_
     min_cycles : int
         Fewest whole steady-state cycles accepted. [-]
     frequency_tolerance : float
-        Relative disagreement allowed between data and ``frequency_hz``. [-]
+        Relative disagreement of data and ``frequency_hz`` beyond which QC warns. [-]
     commanded_amplitude_mm : float, optional
         Only recorded (results are labelled by the measured amplitude). [mm]
     name : str
         Record name used in error messages.
+    strict : bool
+        Refuse (InputError) a frequency mismatch beyond ``frequency_tolerance`` and a record
+        with fewer than `RELIABLE_CYCLES` steady cycles, instead of a QC warning.
 
     Returns
     -------
@@ -626,8 +647,9 @@ def condition(time_s, displacement_mm, force_kN, *, frequency_hz=None, velocity_
     Raises
     ------
     InputError
-        Unequal or too short channels, non-increasing time, no motion, clipped force, a drive
-        frequency that disagrees with the metadata, fewer than ``min_cycles`` steady cycles.
+        Unequal or too short channels, non-increasing time, no motion, clipped force, fewer
+        than `MIN_SAMPLES_PER_CYCLE` samples a cycle, fewer than ``min_cycles`` steady cycles
+        (in ``strict`` mode also a frequency mismatch or fewer than `RELIABLE_CYCLES`).
 
     Notes
     -----
@@ -718,13 +740,19 @@ def condition(time_s, displacement_mm, force_kN, *, frequency_hz=None, velocity_
         raise InputError(f"{name}: displacement_mm shows no drive motion: the strongest "
                          f"sinusoid ({f_est:.3g} Hz) has amplitude {x_amp:.3g} mm against "
                          f"{x_res:.3g} mm RMS of everything else")
-    if frequency_hz is not None and np.isfinite(frequency_hz):
-        rel = abs(f_est - frequency_hz) / frequency_hz
-        if rel > frequency_tolerance:
-            raise InputError(f"{name}: the displacement oscillates at {f_est:.4g} Hz but the "
-                             f"metadata frequency_hz is {frequency_hz:.4g} Hz ({100 * rel:.1f} % "
-                             f"apart; tolerance {100 * frequency_tolerance:g} %)")
-    steps.append(f"drive frequency {f_est:.6g} Hz estimated from the displacement")
+    qc = []
+    spc = fs / f_est
+    if spc < MIN_SAMPLES_PER_CYCLE:
+        raise InputError(f"{name}: only {spc:.3g} samples a drive cycle ({fs:.4g} Hz sampling, "
+                         f"drive {f_est:.4g} Hz); at least {MIN_SAMPLES_PER_CYCLE} are needed to "
+                         "resolve the loop (resample the test faster)")
+    if spc < FEW_SAMPLES_PER_CYCLE:
+        qc.append(("few_samples_per_cycle", "warning",
+                   f"{spc:.3g} samples a drive cycle: the low-pass edge sits at "
+                   f"{min(5.0, 0.45 * spc):.2g} f0, so harmonics above it are lost and the "
+                   "distortion and friction diagnostics see only part of the loop"))
+    steps.append(f"drive frequency {f_est:.6g} Hz estimated from the displacement (spectral "
+                 "peak; re-fitted on the steady cycles below)")
     check_clipping(fv, name=name, channel="force_kN")
     check_clipping(xv, name=name, channel="displacement_mm")
     omega = 2 * np.pi * f_est
@@ -802,20 +830,43 @@ def condition(time_s, displacement_mm, force_kN, *, frequency_hz=None, velocity_
     # the drift fit's sinusoid columns are cos/sin(omega tc) at this omega: shared
     bounds, amps, dropped, phase = _select_cycles(xf, tc, omega, valid, fs, name, min_cycles,
                                                   trig=(cos_d, sin_d))
-    # refine the frequency on the steady cycles only (the ramp biases a whole-record fit)
-    sl = slice(bounds[0, 0], bounds[-1, 1])
-    omega = _refine_omega(tc[sl], xf[sl], valid[sl], omega)
+    # refine the frequency on the steady cycles only (a ramp or taper biases a whole-record
+    # estimate), select the steady cycles again at the refined frequency, and repeat once
+    for _ in range(2):
+        if len(bounds) == 0:
+            break
+        sl = slice(bounds[0, 0], bounds[-1, 1])
+        omega = _refine_omega(tc[sl], xf[sl], valid[sl], omega)
+        # drive phase at the refined omega, evaluated once for the cycle selection, the
+        # static force and (when ``Conditioned.omega`` reproduces omega bit for bit) the
+        # estimators
+        th = omega * tc
+        trig = (th, np.cos(th), np.sin(th))
+        bounds, amps, dropped, phase = _select_cycles(xf, tc, omega, valid, fs, name,
+                                                      min_cycles, span=sl, trig=trig[1:])
     f_est = omega / (2 * np.pi)
-    # drive phase at the refined omega, evaluated once for the cycle selection, the static
-    # force and (when ``Conditioned.omega`` reproduces omega bit for bit) the estimators
-    th = omega * tc
-    trig = (th, np.cos(th), np.sin(th))
-    bounds, amps, dropped, phase = _select_cycles(xf, tc, omega, valid, fs, name, min_cycles,
-                                                  span=sl, trig=trig[1:])
+    steps.append(f"drive frequency {f_est:.6g} Hz re-fitted on the steady cycles")
+    if frequency_hz is not None and np.isfinite(frequency_hz) and frequency_hz > 0:
+        rel = (f_est - frequency_hz) / frequency_hz
+        if abs(rel) > frequency_tolerance:
+            msg = (f"the displacement oscillates at {f_est:.6g} Hz but the metadata "
+                   f"frequency_hz is {frequency_hz:.6g} Hz ({100 * rel:+.2f} % apart; tolerance "
+                   f"{100 * frequency_tolerance:g} %)")
+            if strict:
+                raise InputError(f"{name}: {msg}; strict mode refuses the mismatch")
+            qc.append(("frequency_mismatch", "warning", msg + "; the measured frequency is used"))
     if len(bounds) < min_cycles:
         raise InputError(f"{name}: only {len(bounds)} whole steady-state cycles after dropping "
-                         f"the start-up transient, gaps and filter edges (need at least "
-                         f"{min_cycles}; record holds {cycles_total:.1f} cycles)")
+                         f"the ramps, gaps and filter edges (need at least {min_cycles}; record "
+                         f"holds {cycles_total:.1f} cycles: "
+                         + ", ".join(f"{v} {k}" for k, v in dropped.items() if v) + ")")
+    if len(bounds) < RELIABLE_CYCLES:
+        msg = (f"only {len(bounds)} whole steady cycles: the 95 % intervals use "
+               f"{len(bounds) - 1} degree(s) of freedom and are wide; at least "
+               f"{RELIABLE_CYCLES} give a reliable result")
+        if strict:
+            raise InputError(f"{name}: {msg} (strict mode)")
+        qc.append(("few_cycles", "warning", msg))
     # static force and position: trend plus residual mean over the kept whole cycles
     kept, labels = cycle_samples(bounds)
     kept.setflags(write=False)
@@ -838,6 +889,8 @@ def condition(time_s, displacement_mm, force_kN, *, frequency_hz=None, velocity_
                        filter_rate_hz=fs_filter, decimation=q, full_rate=full,
                        channel_skew_s=skew, fixture_mass_kg=float(fixture_mass_kg or 0.0),
                        dropped_cycles=dropped, steps=steps, name=name,
+                       metadata_frequency_hz=(float(frequency_hz) if frequency_hz is not None
+                                              and np.isfinite(frequency_hz) else None), qc=qc,
                        _trig=trig if shared else None,
                        _cycle_fit=(*cycle_fit, xf, ff, bounds) if shared else None,
                        _cycle_index=(bounds, (kept, labels)))
@@ -888,7 +941,7 @@ def _select_cycles(xf, tc, omega, valid, fs, name, min_cycles, span=None, trig=N
     starts = starts.astype(int)
     starts = starts[(starts >= 0) & (starts < len(tc))]
     bounds = np.column_stack([starts[:-1], starts[1:]])
-    dropped = {"edge": 0, "invalid": 0, "transient": 0, "off_amplitude": 0}
+    dropped = {"edge": 0, "invalid": 0, "ramp_up": 0, "ramp_down": 0, "off_amplitude": 0}
     if len(bounds) > 2:  # filter edges: never use the first and last cycle
         bounds = bounds[1:-1]
         dropped["edge"] = 2
@@ -903,19 +956,53 @@ def _select_cycles(xf, tc, omega, valid, fs, name, min_cycles, span=None, trig=N
         raise InputError(f"{name}: no whole cycle free of gaps and filter edges; at least "
                          f"{min_cycles} are needed")
     amps = _cycle_amplitudes(xf, tc, omega, bounds, trig=trig)
-    late = amps[len(amps) // 2:]
-    ref = float(np.median(late))
-    spread = float(np.median(np.abs(late - ref)))
-    tol = max(0.005 * ref, 6 * 1.4826 * spread)
-    off = np.abs(amps - ref) > tol
-    n_lead = int(np.argmax(~off)) if (~off).any() else len(off)
-    keep = np.zeros(len(bounds), bool)
-    # the cycle right after a detected transient still carries the filter's settling
-    keep[n_lead + (1 if n_lead else 0):] = True
-    keep &= ~off
-    dropped["transient"] = n_lead + (1 if n_lead else 0)
-    dropped["off_amplitude"] = int(off[n_lead:].sum())
+    keep, n_up, n_down, n_off = steady_plateau(amps)
+    dropped["ramp_up"], dropped["ramp_down"], dropped["off_amplitude"] = n_up, n_down, n_off
     return bounds[keep], amps[keep], dropped, phase
+
+
+def steady_plateau(amplitudes_mm, rel_tol=0.005):
+    """The steady cycles of a drive from its measured amplitude envelope.
+
+    Parameters
+    ----------
+    amplitudes_mm : array
+        First-harmonic displacement amplitude of each whole cycle, in time order. [mm]
+    rel_tol : float
+        Smallest relative departure from the plateau amplitude that marks a cycle unsteady. [-]
+
+    Returns
+    -------
+    keep : ndarray of bool
+        Cycles on the plateau.
+    ramp_up, ramp_down, off_amplitude : int
+        Cycles before the plateau (rest, start-up ramp), after it (ramp-down of a tapered
+        drive, a stop) and inside it but off its amplitude.
+
+    Notes
+    -----
+    The plateau amplitude is the median of the cycles within 5 % of the largest one (a
+    tapered drive's ramps lie below it whatever their share of the record); a cycle is off
+    the plateau when it departs from that by more than ``max(rel_tol ref, 6 robust sigma)`` of
+    the plateau's cycle-to-cycle scatter. The kept cycles run from the first to the last
+    plateau cycle. A cycle that only starts into a ramp (its amplitude within ``rel_tol``)
+    counts as steady: its first-harmonic K and C differ from the plateau's by less than that.
+    """
+    a = np.asarray(amplitudes_mm, float)
+    if len(a) == 0:
+        return np.zeros(0, bool), 0, 0, 0
+    top = a[a >= 0.95 * a.max()]
+    ref = float(np.median(top))
+    spread = float(np.median(np.abs(top - ref)))
+    tol = max(rel_tol * ref, 6 * 1.4826 * spread)
+    on = np.abs(a - ref) <= tol
+    if not on.any():
+        return on, len(a), 0, 0
+    first = int(np.argmax(on))
+    last = len(on) - 1 - int(np.argmax(on[::-1]))
+    keep = np.zeros(len(a), bool)
+    keep[first:last + 1] = on[first:last + 1]
+    return keep, first, len(a) - 1 - last, int((~on[first:last + 1]).sum())
 
 
 def _cycle_amplitudes(x, tc, omega, bounds, trig=None):

@@ -379,6 +379,10 @@ class Rig:
         (at least 10 kN). [kN]
     startup_cycles : float
         Raised-cosine amplitude ramp at the start. [cycles]
+    rampdown_cycles : float
+        Raised-cosine amplitude ramp back to rest at the end (a tapered drive). [cycles]
+    rest_s : float
+        Time at rest (zero displacement, sensors recording) before the drive starts. [s]
     amplitude_shortfall : float
         Mean fraction by which the true amplitude falls short of the commanded one
         (drawn uniformly in [0, 2x]). [-]
@@ -406,6 +410,8 @@ class Rig:
     displacement_range_mm: float = 25.0
     force_range_kN: float | None = None
     startup_cycles: float = 2.0
+    rampdown_cycles: float = 0.0
+    rest_s: float = 0.0
     amplitude_shortfall: float = 0.03
     channel_skew_s: float = 0.0
     record_skew: bool = True
@@ -483,7 +489,10 @@ def simulate_actuator_test(element, frequency_hz, amplitude_mm, preload_kn, *,
     shortfall = rig.amplitude_shortfall * rng.uniform(0.0, 2.0)
     amp = float(amplitude_mm) * (1.0 - shortfall)
     t_ramp = rig.startup_cycles / f0
-    duration = t_ramp + n_cycles / f0
+    t_rest = float(rig.rest_s)
+    t_down = rig.rampdown_cycles / f0
+    t_steady_end = t_ramp + n_cycles / f0  # (drive time, from the end of the rest)
+    duration = t_rest + t_steady_end + t_down
     n = int(np.floor(duration * fs)) + 1
     t_nom = np.arange(n) / fs
     if rig.jitter_fraction:
@@ -495,16 +504,27 @@ def simulate_actuator_test(element, frequency_hz, amplitude_mm, preload_kn, *,
     t_f = t_x + rig.channel_skew_s
     phase0 = 0.0
 
+    def _ramp(r, length):
+        # raised cosine 0 -> 1 over r in [0, 1], with its first two time derivatives
+        inside = (r > 0) & (r < 1)
+        env = 0.5 * (1 - np.cos(np.pi * np.clip(r, 0.0, 1.0)))
+        d1 = np.where(inside, 0.5 * np.pi / length * np.sin(np.pi * r), 0.0)
+        d2 = np.where(inside, 0.5 * (np.pi / length) ** 2 * np.cos(np.pi * r), 0.0)
+        return env, d1, d2
+
     def kinematics(t):
-        # x = X env(t) sin(w t), env a raised-cosine ramp: smooth start from rest
+        # x = X env(t) sin(w t), env: rest (0), raised-cosine ramp up, steady (1), raised-cosine
+        # ramp down (a tapered drive); smooth start from rest
+        t = t - t_rest
+        env, denv, d2env = np.ones_like(t), np.zeros_like(t), np.zeros_like(t)
         if t_ramp > 0:
-            r = np.clip(t / t_ramp, 0.0, 1.0)
-            env = 0.5 * (1 - np.cos(np.pi * r))
-            denv = np.where((t > 0) & (t < t_ramp), 0.5 * np.pi / t_ramp * np.sin(np.pi * r), 0.0)
-            d2env = np.where((t > 0) & (t < t_ramp),
-                             0.5 * (np.pi / t_ramp) ** 2 * np.cos(np.pi * r), 0.0)
+            env, denv, d2env = _ramp(t / t_ramp, t_ramp)
         else:
-            env, denv, d2env = np.ones_like(t), np.zeros_like(t), np.zeros_like(t)
+            env = np.where(t >= 0, 1.0, 0.0)
+        if t_down > 0:
+            e2, d1, d2 = _ramp((t - t_steady_end) / t_down, t_down)
+            env, denv, d2env = env * (1 - e2), denv * (1 - e2) - env * d1, d2env * (1 - e2) \
+                - 2 * denv * d1 - env * d2
         s, c = np.sin(omega * t + phase0), np.cos(omega * t + phase0)
         x = amp * env * s
         v = amp * (denv * s + env * omega * c)
@@ -524,7 +544,7 @@ def simulate_actuator_test(element, frequency_hz, amplitude_mm, preload_kn, *,
         f_el = make_interp_spline(t_fine, fg, k=3)(t_f)
     force = preload_kn + f_el + 1e-6 * rig.fixture_mass_kg * af  # kg * mm/s^2 = 1e-6 kN
 
-    steady = t_x >= t_ramp
+    steady = (t_x >= t_rest + t_ramp) & (t_x <= t_rest + t_steady_end)
     f_dyn_rms = float(np.std(force[steady]))
     x_rms = amp / np.sqrt(2)
     tr = t_x / max(duration, 1e-12)
@@ -568,6 +588,7 @@ def simulate_actuator_test(element, frequency_hz, amplitude_mm, preload_kn, *,
              "amplitude_shortfall": float(shortfall), "frequency_hz": f0,
              "preload_kn": float(preload_kn), "channel_skew_s": float(rig.channel_skew_s),
              "fixture_mass_kg": float(rig.fixture_mass_kg), "startup_s": float(t_ramp),
+             "rest_s": t_rest, "rampdown_s": float(t_down), "steady_cycles": int(n_cycles),
              "samples_dropped": int(n - keep.sum()), "sample_rate_hz": fs,
              "force_snr_db": float(rig.force_snr_db), "displacement_snr_db":
              float(rig.displacement_snr_db)}

@@ -77,7 +77,7 @@ def test_startup_transient_dropped_and_amplitude_is_measured():
     a = analyze_record(rec)
     c = a.conditioned
     assert c.time_s[c.cycles[0, 0]] >= 3.0 / 7.0  # no kept cycle inside the ramp
-    assert c.dropped_cycles["transient"] >= 2
+    assert c.dropped_cycles["ramp_up"] >= 2
     assert c.amplitude_mm == pytest.approx(truth["amplitude_mm"], rel=2e-3)
     assert truth["amplitude_mm"] < 2.0
     assert a.row()["commanded_amplitude_mm"] == 2.0

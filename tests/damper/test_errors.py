@@ -19,12 +19,23 @@ def _rec(n_cycles=20, f=7.0, rig=Rig(), seed=0):
 
 
 def test_too_few_cycles():
+    """Fewer whole steady cycles than --min-cycles is refused, naming the counts; between the
+    default 2 and the reliable 5 the record is analysed with a QC warning (strict refuses)."""
     rec, _ = _rec(n_cycles=5)
     with pytest.raises(InputError, match=r"r1: only \d whole steady-state cycles .*\(need at "
-                                         r"least 5; record holds 7\.0 cycles\)"):
-        analyze_record(rec)
+                                         r"least 5; record holds 7\.0 cycles: 2 edge"):
+        analyze_record(rec, min_cycles=5)
+    a = analyze_record(rec)
+    assert 2 <= a.conditioned.n_cycles < 5
+    d = a.diagnostics["cycle_count"]
+    assert d.flagged and f"only {a.conditioned.n_cycles} whole steady cycles" in d.verdict
+    with pytest.raises(InputError, match=r"r1: only \d whole steady cycles: .* \(strict mode\)"):
+        analyze_record(rec, strict=True)
     rec, _ = _rec(n_cycles=3, rig=replace(Rig(), startup_cycles=0.0))
     with pytest.raises(InputError, match=r"r1: the record holds 3\.\d drive cycles; at least 5"):
+        analyze_record(rec, min_cycles=5)
+    rec, _ = _rec(n_cycles=2, rig=replace(Rig(), startup_cycles=0.0))
+    with pytest.raises(InputError, match=r"r1: the record holds 2\.\d drive cycles; at least 2"):
         analyze_record(rec)
 
 
@@ -60,14 +71,23 @@ def test_displacement_without_motion():
 
 
 def test_frequency_disagrees_with_metadata():
+    """A metadata frequency 30 % off is a QC verdict with the numbers (the data's frequency is
+    used); strict mode refuses it."""
     rec, _ = _rec()
     rec.meta["frequency_hz"] = 10.0
-    with pytest.raises(InputError, match=r"r1: the displacement oscillates at 7 Hz but the "
-                                         r"metadata frequency_hz is 10 Hz \(30\.0 % apart"):
-        analyze_record(rec)
-    # within the 2 % tolerance is accepted, and the data's frequency is used
+    with pytest.raises(InputError, match=r"r1: the displacement oscillates at (6\.99\d*|7(\.0+)?) Hz but "
+                                         r"the metadata frequency_hz is 10 Hz \(-30\.00 % apart"):
+        analyze_record(rec, strict=True)
+    a = analyze_record(rec)
+    assert a.conditioned.frequency_hz == pytest.approx(7.0, rel=1e-4)
+    d = a.diagnostics["frequency_metadata"]
+    assert d.flagged and d.value == pytest.approx(-30.0, abs=0.05)
+    assert "10 Hz (-30.00 % apart" in d.verdict
+    # within the 2 % tolerance: not flagged, and the data's frequency is used
     rec.meta["frequency_hz"] = 7.1
-    assert analyze_record(rec).conditioned.frequency_hz == pytest.approx(7.0, rel=1e-4)
+    a = analyze_record(rec)
+    assert a.conditioned.frequency_hz == pytest.approx(7.0, rel=1e-4)
+    assert not a.diagnostics["frequency_metadata"].flagged
 
 
 def test_structural_errors():
