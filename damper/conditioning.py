@@ -518,6 +518,16 @@ def estimate_frequency(time_s, x, f_min_hz=None):
     return float((k + shift) / (nfft * dt)), amp, resid
 
 
+def _driven_span(x):
+    """Slice of ``x`` without its leading and trailing runs at one constant value (rest)."""
+    n = len(x)
+    moved = np.flatnonzero(x != x[0])
+    i0 = max(int(moved[0]) - 1, 0) if len(moved) else 0
+    moved = np.flatnonzero(x != x[-1])
+    i1 = min(int(moved[-1]) + 2, n) if len(moved) else n
+    return slice(i0, i1) if i1 - i0 >= 64 else slice(0, n)
+
+
 def check_clipping(force_kN, name="record", channel="force_kN", min_fraction=0.002):
     """Raise `InputError` when a channel sits on a rail while the drive keeps going.
 
@@ -753,8 +763,15 @@ def condition(time_s, displacement_mm, force_kN, *, frequency_hz=None, velocity_
                    "distortion and friction diagnostics see only part of the loop"))
     steps.append(f"drive frequency {f_est:.6g} Hz estimated from the displacement (spectral "
                  "peak; re-fitted on the steady cycles below)")
-    check_clipping(fv, name=name, channel="force_kN")
-    check_clipping(xv, name=name, channel="displacement_mm")
+    # a rest period (the actuator holding still before or after the drive) sits at one value
+    # that may be the stroke's extreme: it is not a rail, so it is left out of the check
+    moving = _driven_span(xv)
+    share = 0.002 * len(xv) / max(moving.stop - moving.start, 1)  # the same sample count
+    check_clipping(fv[moving], name=name, channel="force_kN", min_fraction=share)
+    check_clipping(xv[moving], name=name, channel="displacement_mm", min_fraction=share)
+    if moving.start > 0 or moving.stop < len(xv):
+        steps.append(f"rest at the record's ends ({moving.start} samples before, "
+                     f"{len(xv) - moving.stop} after the drive) left out of the clipping check")
     omega = 2 * np.pi * f_est
     cycles_total = (t[-1] - t[0]) * f_est
     if cycles_total < min_cycles + 2:
@@ -844,6 +861,20 @@ def condition(time_s, displacement_mm, force_kN, *, frequency_hz=None, velocity_
         trig = (th, np.cos(th), np.sin(th))
         bounds, amps, dropped, phase = _select_cycles(xf, tc, omega, valid, fs, name,
                                                       min_cycles, span=sl, trig=trig[1:])
+    # the ramps carry the drive's phase too: with few steady cycles, a sine fit under a free
+    # piecewise-linear envelope over every driven cycle (ramps included, rest excluded) uses
+    # all of the record's phase information (its envelope misfit on a raised-cosine ramp
+    # moves the frequency by ~4e-6; with 5 or more steady cycles the steady fit, exactly
+    # unbiased, is precise enough and kept)
+    if dropped.get("ramp_up", 0) + dropped.get("ramp_down", 0) > 0 \
+            and len(bounds) < RELIABLE_CYCLES:
+        omega2 = _envelope_sine_omega(tc, xf, valid, omega, fs, bounds, amps)
+        if omega2 is not None and omega2 != omega:
+            omega = omega2
+            th = omega * tc
+            trig = (th, np.cos(th), np.sin(th))
+            bounds, amps, dropped, phase = _select_cycles(xf, tc, omega, valid, fs, name,
+                                                          min_cycles, span=sl, trig=trig[1:])
     f_est = omega / (2 * np.pi)
     steps.append(f"drive frequency {f_est:.6g} Hz re-fitted on the steady cycles")
     if frequency_hz is not None and np.isfinite(frequency_hz) and frequency_hz > 0:
@@ -900,6 +931,59 @@ def _trend_v_full(coef, u, span):
     """Quadratic trend of a measured velocity channel at the full rate. [mm/s]"""
     c = coef[:3, 2]
     return c[0] + c[1] * u + c[2] * u * u
+
+
+def _envelope_sine_omega(tc, x, valid, omega, fs, bounds, amps, rel_span=0.004):
+    """Drive frequency from a sine under a free envelope over the whole driven part.
+
+    ``x ~ p(t) + sum_j e_j h_j(t) cos(w t - phi)``, ``h_j`` hat functions on nodes half a
+    cycle apart (the envelope), ``p`` a quadratic; ``w`` and ``phi`` by
+    `scipy.optimize.least_squares` (variable projection: the envelope and polynomial
+    coefficients solved inside; one phase for the whole drive), searched within
+    ``rel_span`` of the steady-window estimate. The driven part runs from a quarter cycle
+    before the first sample above 30 % of the plateau amplitude to a quarter after the last.
+    Returns None when it cannot improve on the steady fit.
+    """
+    from scipy.optimize import least_squares
+    ref = float(np.median(amps)) if len(amps) else 0.0
+    if ref <= 0:
+        return None
+    period = 2 * np.pi / omega
+    big = np.flatnonzero(valid & (np.abs(x) > 0.3 * ref))
+    if len(big) < 16:
+        return None
+    t0, t1 = tc[big[0]] - 0.25 * period, tc[big[-1]] + 0.25 * period
+    use = valid & (tc >= t0) & (tc <= t1)
+    t, y = tc[use], x[use]
+    nodes = np.arange(t0, t1 + 0.5 * period, 0.5 * period)
+    if len(nodes) < 3 or len(t) < 4 * len(nodes) + 3:
+        return None
+    # hat functions: np.interp of unit vectors, all at once
+    pos = np.clip((t - nodes[0]) / (0.5 * period), 0, len(nodes) - 1)
+    i = np.minimum(pos.astype(int), len(nodes) - 2)
+    w = pos - i
+    hats = np.zeros((len(t), len(nodes)))
+    hats[np.arange(len(t)), i] = 1 - w
+    hats[np.arange(len(t)), i + 1] = w
+    u = (t - t.mean()) / max(float(np.ptp(t)), 1e-12)
+    poly = np.column_stack([np.ones_like(u), u, u * u])
+
+    def resid(p):
+        design = np.hstack([poly, hats * np.cos(p[0] * t - p[1])[:, None]])
+        coef, *_ = np.linalg.lstsq(design, y, rcond=None)
+        return y - design @ coef
+
+    # starting phase from a plain sine fit at the steady-window frequency
+    c0, s0 = np.cos(omega * t), np.sin(omega * t)
+    ab = np.linalg.lstsq(np.column_stack([c0, s0, np.ones_like(t)]), y, rcond=None)[0]
+    p0 = np.array([omega, float(np.arctan2(ab[1], ab[0]))])
+    lo = [omega * (1 - rel_span), p0[1] - np.pi]
+    hi = [omega * (1 + rel_span), p0[1] + np.pi]
+    res = least_squares(resid, p0, bounds=(lo, hi), x_scale=[omega * 1e-3, 0.01],
+                        xtol=1e-12, ftol=1e-12)
+    if not res.success or not np.isfinite(res.x[0]):
+        return None
+    return float(res.x[0])
 
 
 def _refine_omega(t, x, valid, omega, iterations=2):
@@ -961,7 +1045,7 @@ def _select_cycles(xf, tc, omega, valid, fs, name, min_cycles, span=None, trig=N
     return bounds[keep], amps[keep], dropped, phase
 
 
-def steady_plateau(amplitudes_mm, rel_tol=0.005):
+def steady_plateau(amplitudes_mm, rel_tol=0.002):
     """The steady cycles of a drive from its measured amplitude envelope.
 
     Parameters

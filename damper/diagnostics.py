@@ -11,6 +11,10 @@ Per record (`record_diagnostics`):
     nonlinear term's share of the force amplitude and its p-value.
 ``coulomb_friction``
     The friction term's share of the energy dissipated per cycle ``4 Fc X / W_d``.
+``yield_friction``
+    Dry friction / yield force: the force's switch at each velocity reversal (a rectangular
+    loop), ``Fy`` of ``F = F0 + K x + C xdot + Fy sign(xdot)`` fitted cycle by cycle, with its
+    cycle-level 95 % interval, as a share of the first-harmonic force amplitude.
 ``amplitude_shortfall``, ``channel_skew``, ``fixture_inertia``
     Rig checks: measured vs commanded amplitude; how much C would move per 0.1 ms of
     unrecorded channel skew (``dC = K tau``); the inertia ``m w^2`` against K.
@@ -45,6 +49,7 @@ from .numba_kernels import column_std
 from .ols import cluster_ols
 
 __all__ = ["Diagnostic", "force_distortion", "restoring_force", "coulomb_friction",
+           "yield_friction",
            "amplitude_shortfall", "channel_skew", "fixture_inertia", "agreement",
            "record_diagnostics", "dependence_tests", "THRESHOLDS"]
 
@@ -53,6 +58,7 @@ THRESHOLDS = {
     "term_pct": 1.0,             # nonlinear term's share of the force amplitude
     "p_value": 1e-3,             # significance of a nonlinear term
     "friction_energy_pct": 5.0,  # Coulomb share of the dissipated energy
+    "yield_pct": 2.5,            # yield/friction force's share of the force amplitude
     "shortfall_pct": 2.0,        # measured amplitude below commanded
     "agreement_k_pct": 1.0,      # estimators' K spread
     "agreement_c_pct": 5.0,      # estimators' C spread
@@ -325,6 +331,58 @@ def coulomb_friction(cond: Conditioned, rfs_terms: dict, energy_J: float) -> Dia
                        "equivalent_damping_Ns_mm": float(c_eq)})
 
 
+def yield_friction(cond: Conditioned) -> Diagnostic:
+    """Dry-friction / yield force from the force's switch at velocity reversals.
+
+    Parameters
+    ----------
+    cond : Conditioned
+        Conditioned record.
+
+    Returns
+    -------
+    Diagnostic
+        ``value``: ``100 Fy / |F1|`` [%], the yield force over the first-harmonic force
+        amplitude; ``details``: ``yield_force_kN`` and its 95 % interval.
+
+    Notes
+    -----
+    Per cycle, ``F = F0 + K x + C xdot + Fy s`` by least squares, ``s`` = sign(xdot) passed
+    through the force's own low-pass (so a band-limited switch is not mistaken for a smaller
+    one). A rectangular loop (Coulomb friction, an MR damper's yield stress) switches by
+    ``2 Fy`` at each reversal; an ellipse has ``Fy = 0``. Flagged when ``Fy`` is above
+    2.5 % of the force amplitude and its cycle-level t interval (``cycles - 1`` df) excludes
+    zero. With fewer than 2 cycles no interval exists and nothing is flagged.
+    """
+    from .estimators import cycle_interval
+    from .lsq import batched_lstsq
+    idx, labels = _kept(cond)
+    sgn = cond.filtered_regressors((lambda x, v: np.sign(v),))[:, 0]
+    coef = batched_lstsq((1.0, cond.displacement_mm[idx], cond.velocity_mm_s[idx], sgn[idx]),
+                         cond.force_kN[idx], labels, cond.n_cycles)
+    fy, ci, df = cycle_interval(coef[:, 3])
+    k, c = coef[:, 1].mean(), coef[:, 2].mean()
+    x = cond.amplitude_mm
+    f1 = float(np.hypot(k * x + 4 / np.pi * fy, c * cond.omega * x))
+    share = 100 * fy / f1 if f1 > 0 else np.nan
+    significant = bool(np.isfinite(ci[0]) and (ci[0] > 0 or ci[1] < 0))
+    flagged = bool(significant and abs(share) > THRESHOLDS["yield_pct"])
+    band = f"[{ci[0]:.4g}, {ci[1]:.4g}] kN" if np.isfinite(ci[0]) else "(no interval)"
+    if flagged:
+        verdict = (f"yield/friction force: the force switches by 2 x {fy:.4g} kN (95 % CI {band}) "
+                   f"at each velocity reversal, {share:.1f} % of the force amplitude: a "
+                   "rectangular (dry-friction, yield or MR) loop; K and C are first-harmonic "
+                   "equivalents at this amplitude; fit a force law (--model) to describe it")
+    else:
+        verdict = (f"no yield/friction switch: Fy = {fy:.3g} kN {band}, {share:.2f} % of the "
+                   f"force amplitude (flagged above {THRESHOLDS['yield_pct']:g} % when the "
+                   "interval excludes 0)")
+    return Diagnostic("yield_friction", float(share), "pct", flagged, verdict,
+                      {"yield_force_kN": float(fy), "yield_force_ci_low_kN": float(ci[0]),
+                       "yield_force_ci_high_kN": float(ci[1]), "df": int(df),
+                       "force_amplitude_kN": f1})
+
+
 def amplitude_shortfall(cond: Conditioned, commanded_mm) -> Diagnostic:
     """Measured against commanded amplitude (results are labelled by the measured one).
 
@@ -501,6 +559,7 @@ def record_diagnostics(cond: Conditioned, estimates: dict, *, commanded_amplitud
     else:
         energy = np.pi * h.damping_Ns_mm * 1e-3 * cond.omega * cond.amplitude_mm**2
     out["coulomb_friction"] = coulomb_friction(cond, terms, energy)
+    out["yield_friction"] = yield_friction(cond)
     out["amplitude_shortfall"] = amplitude_shortfall(cond, commanded_amplitude_mm)
     out["channel_skew"] = channel_skew(cond, h.stiffness_kN_mm, h.damping_Ns_mm, skew_recorded)
     out["fixture_inertia"] = fixture_inertia(cond, h.stiffness_kN_mm)

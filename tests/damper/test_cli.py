@@ -64,8 +64,9 @@ def test_analyze_table_and_partial_failure(lab_folder, tmp_path, capsys):
     rc = main(["damper", "analyze", str(good), str(bad)])
     captured = capsys.readouterr()
     assert rc == 1
+    assert "could not analyse" in captured.err and "short" in captured.err \
+        and "cycles" in captured.err
     assert "K_harmonic_kN_mm" in captured.out and "linear" in captured.out
-    assert "could not analyse" in captured.err and "drive cycles" in captured.err
 
 
 def test_analyze_nothing_usable_exits_2(tmp_path, capsys):
