@@ -534,7 +534,8 @@ def check_clipping(force_kN, name="record", channel="force_kN", min_fraction=0.0
     A clipped channel spends many samples at exactly its extreme value while the fitted
     fundamental overshoots that value. Quantisation alone puts a few samples per cycle at the
     extreme but never lets the fundamental overshoot it by more than a few steps, so both
-    conditions are required.
+    conditions are required, and the samples at the rail must lie in more than one run (a
+    rail cuts every cycle; one flat peak, e.g. a dwell at the first turn, is not clipping).
 
     Parameters
     ----------
@@ -576,7 +577,9 @@ def check_clipping(force_kN, name="record", channel="force_kN", min_fraction=0.0
             ("upper", f.max(), f >= f.max() - tol, fit.max() - f.max()),
             ("lower", f.min(), f <= f.min() + tol, f.min() - fit.min())):
         count = int(at_rail.sum())
-        if count >= need and overshoot > max(3 * step, 0.02 * amp):
+        # a rail cuts every cycle: samples at the extreme in one run only are one flat peak
+        runs = int(np.count_nonzero(np.diff(at_rail.astype(np.int8)) == 1) + at_rail[0])
+        if count >= need and runs >= 2 and overshoot > max(3 * step, 0.02 * amp):
             unit = channel.rsplit("_", 1)[-1] if "_" in channel else ""
             reach = extreme + (overshoot if side == "upper" else -overshoot)
             raise InputError(
