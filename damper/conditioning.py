@@ -821,30 +821,46 @@ def condition(time_s, displacement_mm, force_kN, *, frequency_hz=None, velocity_
 
     # --- drift: quadratic trend fitted jointly with the drive sinusoid --------------------
     u = tc / span
-    cos_d, sin_d = np.cos(omega * tc), np.sin(omega * tc)
-    sig = [xf, ff] + ([vf] if v_in is not None else [])
-    if valid.all():  # lstsq of sig on [1, u, u^2, cos, sin], the normal equations in one pass
-        coef = solve_normal(*drift_normal_equations(u, cos_d, sin_d, np.stack(sig)))
-    else:
-        design = np.column_stack([np.ones_like(u), u, u * u, cos_d, sin_d])
-        coef = lstsq(design[valid], np.column_stack(sig)[valid])
     uu = u * u
-    trend = coef[0] + u[:, None] * coef[1] + uu[:, None] * coef[2]
-    xf, ff = xf - trend[:, 0], ff - trend[:, 1]
-    cx = coef[:3, 0]
-    if v_in is not None:
-        vf = vf - trend[:, 2]
-    else:  # the derived velocity carries the trend's derivative
-        vf = vf - (cx[1] + 2 * cx[2] * u) / span
-    acc = acc - 2 * cx[2] / span**2
+    uf = tc_full / span
+    raw = (xf, ff, vf, acc)
+
+    def detrend(use, omega_d, cos_d=None, sin_d=None, quadratic=True):
+        """Remove the quadratic (or linear) trend fitted jointly with the drive sinusoid on
+        ``use``."""
+        xr, fr, vr, ar = raw
+        if cos_d is None:
+            cos_d, sin_d = np.cos(omega_d * tc), np.sin(omega_d * tc)
+        sig = [xr, fr] + ([vr] if v_in is not None else [])
+        if use is None:  # lstsq of sig on [1, u, u^2, cos, sin], normal equations in one pass
+            coef = solve_normal(*drift_normal_equations(u, cos_d, sin_d, np.stack(sig)))
+        elif not quadratic:
+            design = np.column_stack([np.ones_like(u), u, cos_d, sin_d])
+            coef = lstsq(design[use], np.column_stack(sig)[use])
+            coef = np.insert(coef, 2, 0.0, axis=0)
+        else:
+            design = np.column_stack([np.ones_like(u), u, uu, cos_d, sin_d])
+            coef = lstsq(design[use], np.column_stack(sig)[use])
+        trend = coef[0] + u[:, None] * coef[1] + uu[:, None] * coef[2]
+        x_d, f_d = xr - trend[:, 0], fr - trend[:, 1]
+        cx = coef[:3, 0]
+        if v_in is not None:
+            v_d = vr - trend[:, 2]
+        else:  # the derived velocity carries the trend's derivative
+            v_d = vr - (cx[1] + 2 * cx[2] * u) / span
+        a_d = ar - 2 * cx[2] / span**2
+        if fixture_mass_kg:
+            f_d = f_d - 1e-6 * fixture_mass_kg * a_d
+        full_d = (x_full - (cx[0] + cx[1] * uf + cx[2] * uf * uf),
+                  v_full - (_trend_v_full(coef, uf, span) if v_in is not None
+                            else (cx[1] + 2 * cx[2] * uf) / span))
+        return x_d, f_d, v_d, a_d, full_d, trend
+
+    cos_d, sin_d = np.cos(omega * tc), np.sin(omega * tc)
+    xf, ff, vf, acc, full, trend = detrend(None if valid.all() else valid, omega, cos_d, sin_d)
     steps.append("mean and quadratic drift removed (fitted jointly with the drive sinusoid)")
     if fixture_mass_kg:
-        ff = ff - 1e-6 * fixture_mass_kg * acc
         steps.append(f"fixture inertia removed: F - m a with m = {fixture_mass_kg:g} kg")
-    uf = tc_full / span
-    full = (x_full - (cx[0] + cx[1] * uf + cx[2] * uf * uf),
-            v_full - (_trend_v_full(coef, uf, span) if v_in is not None
-                      else (cx[1] + 2 * cx[2] * uf) / span))
 
     # --- whole cycles from displacement maximum to maximum -------------------------------
     # the drift fit's sinusoid columns are cos/sin(omega tc) at this omega: shared
@@ -878,6 +894,21 @@ def condition(time_s, displacement_mm, force_kN, *, frequency_hz=None, velocity_
             trig = (th, np.cos(th), np.sin(th))
             bounds, amps, dropped, phase = _select_cycles(xf, tc, omega, valid, fs, name,
                                                           min_cycles, span=sl, trig=trig[1:])
+    if len(bounds) and (dropped.get("ramp_up", 0) + dropped.get("ramp_down", 0) > 0
+                        or len(bounds) < RELIABLE_CYCLES):
+        # a constant-amplitude sinusoid misfits the ramps and rest, and the misfit leaks into a
+        # whole-record trend (unequally into force and displacement, biasing K by ~0.1-0.4 %):
+        # the trend is fitted again on the steady span only (also with few cycles, where the
+        # dropped edge cycles may be the ramps themselves)
+        use = valid.copy()
+        use[:bounds[0, 0]] = False
+        use[bounds[-1, 1]:] = False
+        # (over fewer than 5 cycles a quadratic trend takes a share of the noise common to
+        # all cycles, which the cycle-to-cycle scatter cannot see: a straight line then)
+        xf, ff, vf, acc, full, trend = detrend(use, omega, trig[1], trig[2],
+                                               quadratic=len(bounds) >= RELIABLE_CYCLES)
+        amps = _cycle_amplitudes(xf, tc, omega, bounds, trig=trig[1:])
+        steps.append("drift re-fitted on the steady cycles only (ramps and rest excluded)")
     f_est = omega / (2 * np.pi)
     steps.append(f"drive frequency {f_est:.6g} Hz re-fitted on the steady cycles")
     if frequency_hz is not None and np.isfinite(frequency_hz) and frequency_hz > 0:
@@ -1029,7 +1060,9 @@ def _select_cycles(xf, tc, omega, valid, fs, name, min_cycles, span=None, trig=N
     starts = starts[(starts >= 0) & (starts < len(tc))]
     bounds = np.column_stack([starts[:-1], starts[1:]])
     dropped = {"edge": 0, "invalid": 0, "ramp_up": 0, "ramp_down": 0, "off_amplitude": 0}
+    edges = None
     if len(bounds) > 2:  # filter edges: never use the first and last cycle
+        edges = bounds[[0, -1]]
         bounds = bounds[1:-1]
         dropped["edge"] = 2
     if len(bounds):
@@ -1045,6 +1078,15 @@ def _select_cycles(xf, tc, omega, valid, fs, name, min_cycles, span=None, trig=N
     amps = _cycle_amplitudes(xf, tc, omega, bounds, trig=trig)
     keep, n_up, n_down, n_off = steady_plateau(amps)
     dropped["ramp_up"], dropped["ramp_down"], dropped["off_amplitude"] = n_up, n_down, n_off
+    if edges is not None and keep.any():
+        # an edge cycle off the plateau is a ramp (or rest) cycle: counted as such
+        ref = float(np.median(amps[keep]))
+        tol = max(0.002 * ref, 6 * 1.4826 * float(np.median(np.abs(amps[keep] - ref))))
+        e_amp = _cycle_amplitudes(xf, tc, omega, edges, trig=trig)
+        for j, key in ((0, "ramp_up"), (1, "ramp_down")):
+            if abs(e_amp[j] - ref) > tol:
+                dropped[key] += 1
+                dropped["edge"] -= 1
     return bounds[keep], amps[keep], dropped, phase
 
 

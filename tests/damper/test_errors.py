@@ -23,7 +23,7 @@ def test_too_few_cycles():
     default 2 and the reliable 5 the record is analysed with a QC warning (strict refuses)."""
     rec, _ = _rec(n_cycles=5)
     with pytest.raises(InputError, match=r"r1: only \d whole steady-state cycles .*\(need at "
-                                         r"least 5; record holds 7\.0 cycles: 2 edge"):
+                                         r"least 5; record holds 7\.0 cycles: \d edge"):
         analyze_record(rec, min_cycles=5)
     a = analyze_record(rec)
     assert 2 <= a.conditioned.n_cycles < 5

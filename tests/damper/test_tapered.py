@@ -100,25 +100,25 @@ def test_steady_plateau_counts_ramps():
 
 def _coverage(n_records, cycle_counts, seed):
     rng = np.random.default_rng(seed)
-    hit_k = hit_c = 0
+    hit_k = hit_c = exact = 0
     rig = Rig(startup_cycles=1.0, rampdown_cycles=1.0, amplitude_shortfall=0.0)
     for i in range(n_records):
         n = cycle_counts[i % len(cycle_counts)]
-        # + 2: the first and last whole cycles are filter edges, never kept
+        # n + 1 steady cycles between 1-cycle ramps hold n whole maximum-to-maximum cycles
         rec, truth = simulate_actuator_test(LinearElement(5.0, LOSS * 5e3 / (2 * np.pi * 2.0)),
-                                            2.0, 1.0, 5.0, rig=rig, n_cycles=n + 2,
+                                            2.0, 1.0, 5.0, rig=rig, n_cycles=n + 1,
                                             sample_rate_hz=200.0, rng=rng)
-        e = analyze_record(rec, diagnostics=False, methods=("harmonic",)).estimates["harmonic"]
+        a = analyze_record(rec, diagnostics=False, methods=("harmonic",))
+        exact += a.conditioned.n_cycles == n
+        e = a.estimates["harmonic"]
         hit_k += e.stiffness_ci_kN_mm[0] <= truth["stiffness_kN_mm"] <= e.stiffness_ci_kN_mm[1]
         hit_c += e.damping_ci_Ns_mm[0] <= truth["damping_Ns_mm"] <= e.damping_ci_Ns_mm[1]
     # two-sided 99 % band of the number of hits for a true 95 % interval
     lo, hi = stats.binom.ppf([0.005, 0.995], n_records, 0.95)
+    assert exact >= 0.8 * n_records  # the intervals are tested at the cycle counts named
     return hit_k, hit_c, lo, hi
 
 
-@pytest.mark.xfail(reason="measured: the harmonic K interval covers ~84 % at 2-5 cycles after "
-                   "1-cycle ramps (a -0.3 % K bias from cycles partly on a ramp); open",
-                   strict=False)
 def test_interval_coverage_few_cycles():
     """200 seeded records at 2, 3 and 5 steady cycles: the harmonic K and C intervals cover the
     truth as often as a 95 % interval should (inside the binomial 99 % band)."""
@@ -128,7 +128,6 @@ def test_interval_coverage_few_cycles():
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(reason="see test_interval_coverage_few_cycles", strict=False)
 @pytest.mark.parametrize("cycles", [2, 3, 5])
 def test_interval_coverage_each_cycle_count(cycles):
     hit_k, hit_c, lo, hi = _coverage(200, (cycles,), seed=100 + cycles)
