@@ -119,6 +119,18 @@ class RecordAnalysis:
             r[f"{name}_flagged"] = d.flagged
             r[f"{name}_verdict"] = d.verdict
         r["nonlinear"] = self.nonlinear
+        if "yield_friction" in self.diagnostics:
+            yd = self.diagnostics["yield_friction"].details
+            for k in ("yield_force_kN", "yield_force_ci_low_kN", "yield_force_ci_high_kN"):
+                r[k] = yd[k]
+        if self.model_fit is not None:
+            r["model"] = self.model_fit.chosen
+            for m, fit in self.model_fit.fits.items():
+                r[f"{m}_nrmse_pct"] = 100 * fit.nrmse
+                r[f"{m}_correlation"] = fit.correlation
+                for k, v in fit.params.items():
+                    r[f"{m}_{k}"] = v
+                    r[f"{m}_{k}_ci_low"], r[f"{m}_{k}_ci_high"] = fit.ci[k]
         return r
 
     def per_cycle(self) -> pd.DataFrame:
@@ -133,10 +145,13 @@ class RecordAnalysis:
         return out
 
     def to_dict(self) -> dict:
-        return {"record": self.name, "source": self.source, "row": self.row(),
+        out = {"record": self.name, "source": self.source, "row": self.row(),
                 "estimates": {m: e.to_dict() for m, e in self.estimates.items()},
                 "diagnostics": {k: d.to_dict() for k, d in self.diagnostics.items()},
                 "steps": list(self.conditioned.steps)}
+        if self.model_fit is not None:
+            out["model_fit"] = self.model_fit.to_dict()
+        return out
 
     def summary(self) -> str:
         """Plain-text report of the record."""
@@ -157,6 +172,9 @@ class RecordAnalysis:
                          f"[{ex['loss_factor_ci_low']:.4g}, {ex['loss_factor_ci_high']:.4g}]")
         for name, d in self.diagnostics.items():
             lines.append(f"{'!' if d.flagged else '-'} {name}: {d.verdict}")
+        if self.model_fit is not None:
+            lines.append(f"force law: {self.model_fit.chosen} ({self.model_fit.reason})")
+            lines += [f"  {fit.summary()}" for fit in self.model_fit.fits.values()]
         return "\n".join(lines)
 
 
@@ -240,8 +258,7 @@ def analyze_arrays(time_s, displacement_mm, force_kN, *, velocity_mm_s=None, met
     out = RecordAnalysis(name, source, meta, cond, est, diags, terms)
     if model:
         from .models import fit_force_law
-        out.model_fit = fit_force_law(time_s, displacement_mm, force_kN, cond, model=model,
-                                      velocity_mm_s=velocity_mm_s)
+        out.model_fit = fit_force_law(time_s, displacement_mm, force_kN, cond, model=model)
     return out
 
 

@@ -31,7 +31,11 @@ JSON (--json): an object with
             M_stiffness_ci_low_kN_mm, M_stiffness_ci_high_kN_mm, M_damping_Ns_mm,
             M_damping_ci_low_Ns_mm, M_damping_ci_high_Ns_mm; loss_factor (+ _ci_low,
             _ci_high), phase_deg; per diagnostic D: D_value_<unit>, D_flagged, D_verdict;
-            nonlinear (any nonlinearity diagnostic or the agreement check flagged)
+            nonlinear (any nonlinearity diagnostic or the agreement check flagged);
+            ramp_up_cycles, ramp_down_cycles (excluded from the steady cycles);
+            yield_force_kN (+ _ci_low_kN, _ci_high_kN); with --model: model (the
+            chosen law) and per fitted law L: L_nrmse_pct (RMS residual over the peak
+            force), L_correlation, L_<parameter with unit> (+ _ci_low, _ci_high)
   failures  list of {source, message} for files or records that could not be analysed
   dependence  per target (stiffness_kN_mm, damping_Ns_mm) and variable (amplitude_mm,
             preload_kn, frequency_hz): {value (change over the range, %), flagged,
@@ -132,6 +136,11 @@ def _cmd_analyze(args) -> int:
                    and d.name != "amplitude_shortfall"]
         for name, d in flagged:
             print(f"! {name}: {d.name}: {d.verdict}")
+        for a in analyses:
+            if a.model_fit is not None:
+                print(f"{a.name}: force law {a.model_fit.chosen} ({a.model_fit.reason})")
+                for fit in a.model_fit.fits.values():
+                    print(f"  {fit.summary()}")
         for target, res in dep.items():
             for v, d in res.items():
                 if d["flagged"]:

@@ -222,35 +222,29 @@ class ModelSelection:
 class _Data:
     """Uniform-grid x, v, F of one record and the steady window of the residual."""
 
-    def __init__(self, time_s, displacement_mm, force_kN, cond, velocity_mm_s=None):
+    def __init__(self, time_s, displacement_mm, force_kN, cond):
         t = np.asarray(time_s, float)
-        x = np.asarray(displacement_mm, float)
         f = np.asarray(force_kN, float)
-        ok = np.isfinite(t) & np.isfinite(x) & np.isfinite(f)
-        v_in = None
-        if velocity_mm_s is not None:
-            v_in = np.asarray(velocity_mm_s, float)
-            ok &= np.isfinite(v_in)
-            v_in = v_in[ok]
-        t, x, f = t[ok], x[ok], f[ok]
-        dt = float(np.median(np.diff(t)))
-        grid = t[0] + dt * np.arange(int(np.floor((t[-1] - t[0]) / dt)) + 1)
-        uniform = len(grid) == len(t) and np.allclose(grid, t, rtol=0, atol=1e-3 * dt)
-        if not uniform:
-            x, f = np.interp(grid, t, x), np.interp(grid, t, f)
-            v_in = None if v_in is None else np.interp(grid, t, v_in)
-        self.dt = dt
-        self.t = grid
-        # the conditioning's filtered, drift-free displacement and velocity at the input rate,
-        # when they lie on this grid; else the raw ones (central differences for velocity)
-        if cond.full_rate is not None and len(cond.full_rate[0]) == len(grid):
-            self.x, self.v = cond.full_rate[0], cond.full_rate[1]
+        ok = np.isfinite(t) & np.isfinite(np.asarray(displacement_mm, float)) & np.isfinite(f)
+        t, f = t[ok], f[ok]
+        if cond.full_rate is not None and len(cond.full_rate[0]) == len(t):
+            # the conditioning's filtered, drift-free displacement and velocity at the input
+            # rate, on its uniform grid of these very samples, with the measured force
+            self.dt = 1.0 / (cond.sample_rate_hz * cond.decimation)
+            grid = t[0] + self.dt * np.arange(len(t))
+            self.x, self.v = cond.full_rate
+            self.f = f
         else:
-            self.x = x - cond.mean_displacement_mm
-            self.v = v_in if v_in is not None else np.gradient(x, dt)
-        self.f = f
+            # resampled or gap-bridged records: the conditioned signals themselves (force
+            # low-passed at 5 f0 like the others)
+            grid = cond.time_s
+            self.dt = 1.0 / cond.sample_rate_hz
+            self.x, self.v = cond.displacement_mm, cond.velocity_mm_s
+            self.f = cond.force_kN + cond.mean_force_kN
+        self.t = grid
         # steady window on this grid, cycle by cycle
         tc = cond.time_s
+        dt = self.dt
         starts = np.searchsorted(grid, tc[cond.cycles[:, 0]] - 0.5 * dt)
         stops = np.searchsorted(grid, tc[np.minimum(cond.cycles[:, 1], len(tc) - 1)] - 0.5 * dt)
         self.stop = int(stops[-1])
@@ -260,7 +254,7 @@ class _Data:
         self.sel = labels[:self.stop] >= 0
         self.labels = labels[:self.stop][self.sel]
         self.n_cycles = int(cond.n_cycles)
-        fw = f[:self.stop][self.sel]
+        fw = self.f[:self.stop][self.sel]
         self.f_w = fw
         self.peak = float(np.max(np.abs(fw - fw.mean())))
         self.vmax = float(np.max(np.abs(self.v[:self.stop][self.sel])))
@@ -423,8 +417,7 @@ def _cluster_cov(jac, resid, labels, n_groups):
     return bread @ meat @ bread * g / (g - 1)
 
 
-def fit_force_law(time_s, displacement_mm, force_kN, cond, model="auto",
-                  velocity_mm_s=None) -> ModelSelection:
+def fit_force_law(time_s, displacement_mm, force_kN, cond, model="auto") -> ModelSelection:
     """Fit one force law (or all four under ``auto``) to a conditioned record's measured force.
 
     Parameters
@@ -435,8 +428,6 @@ def fit_force_law(time_s, displacement_mm, force_kN, cond, model="auto",
         Its conditioning (steady cycles, filtered drift-free displacement and velocity).
     model : str
         ``linear``, ``bingham``, ``dahl``, ``boucwen`` or ``auto``.
-    velocity_mm_s : array, optional
-        Measured velocity (used only when the conditioning's cannot be). [mm/s]
 
     Returns
     -------
@@ -450,7 +441,7 @@ def fit_force_law(time_s, displacement_mm, force_kN, cond, model="auto",
     if model not in MODELS and model != "auto":
         raise InputError(f"--model: unknown force law {model!r}; one of "
                          f"{', '.join(MODELS)}, auto")
-    d = _Data(time_s, displacement_mm, force_kN, cond, velocity_mm_s)
+    d = _Data(time_s, displacement_mm, force_kN, cond)
     wanted = MODELS if model == "auto" else (model,)
     fits = {m: _fit_one(m, d) for m in wanted}
     if model != "auto":

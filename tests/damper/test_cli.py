@@ -129,3 +129,31 @@ def test_figures_return_matplotlib_figures():
     fit = fit_surface(df)
     assert isinstance(surface_figure(fit), Figure)
     assert isinstance(residual_figure(fit), Figure)
+
+
+def test_analyze_model_strict_and_min_cycles(tmp_path, capsys):
+    """--model auto on a friction element: the chosen law is Bingham or a hysteretic one, with
+    its NRMSE and parameter intervals in the JSON rows, and the yield force near the truth;
+    --strict refuses a 3 % metadata frequency mismatch that is otherwise a QC flag;
+    --min-cycles below 2 is an error naming the option."""
+    from labdata.virtuallab.actuator import FrictionElement, Rig
+    rec, truth = simulate_actuator_test(FrictionElement(5.0, 5.0, 1.0, smoothing_mm_s=0.5), 4.5,
+                                        1.0, 5.0, rig=Rig(rampdown_cycles=2.0), n_cycles=10,
+                                        rng=np.random.default_rng(0), name="fric")
+    rec.meta["frequency_hz"] = 4.5 * 1.03
+    path = tmp_path / "fric.csv"
+    io.write_actuator(rec, path)
+    rc = main(["damper", "analyze", str(path), "--json", "--model", "auto"])
+    assert rc == 0
+    row = json.loads(capsys.readouterr().out)["records"][0]
+    assert row["model"] in ("bingham", "dahl", "boucwen")
+    assert row["bingham_Fy_kN"] == pytest.approx(1.0, rel=0.1)
+    assert row["bingham_Fy_kN_ci_low"] <= row["bingham_Fy_kN"] <= row["bingham_Fy_kN_ci_high"]
+    assert row["bingham_nrmse_pct"] < 0.5 * row["linear_nrmse_pct"]
+    assert row["yield_friction_flagged"] and row["yield_force_kN"] == pytest.approx(1.0, rel=0.1)
+    assert row["frequency_metadata_flagged"] and row["ramp_down_cycles"] >= 1
+    rc = main(["damper", "analyze", str(path), "--strict"])
+    err = capsys.readouterr().err
+    assert rc == 2 and "strict mode refuses the mismatch" in err and "Traceback" not in err
+    rc = main(["damper", "analyze", str(path), "--min-cycles", "1"])
+    assert rc == 2 and "--min-cycles 1" in capsys.readouterr().err
