@@ -93,12 +93,13 @@ def run_pair(records, fns, **kwargs):
 
 
 def _row_difference(records, new, old):
-    """Largest relative difference of the numeric row entries, over the records."""
+    """Largest relative difference of the numeric row entries both rows hold, over the
+    records."""
     worst = 0.0
     for r in records:
         a, b = new(r).row(), old(r).row()
         for k, v in a.items():
-            if isinstance(v, (float, np.floating)) and np.isfinite(v) and v != 0:
+            if k in b and isinstance(v, (float, np.floating)) and np.isfinite(v) and v != 0:
                 worst = max(worst, abs(float(b[k]) - v) / abs(v))
     return worst
 

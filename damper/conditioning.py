@@ -256,73 +256,23 @@ def lowpass_sos(frequency_hz, sample_rate_hz, order=4):
 
 @lru_cache(maxsize=256)
 def _butter_lowpass(order, cutoff_hz, sample_rate_hz):
-    """``scipy.signal.butter(order, cutoff_hz, fs=sample_rate_hz, output="sos")``, bit for bit.
-
-    ``zpk2sos`` spends most of the design's time on general pole-zero pairing; a Butterworth
-    low-pass of even order has all zeros at z = -1 and conjugate pole pairs only, so the
-    sections are written directly with scipy's pairing (conjugates averaged as
-    ``_cplxreal`` does, the pair nearest the unit circle last, the gain in the first).
-    """
-    z, p, k = _butter_zpk(order, cutoff_hz, sample_rate_hz)
-    pos, neg = p[p.imag > 0], p[p.imag < 0]
-    if order % 2 or not np.all(z == -1) or len(pos) != order // 2 or len(neg) != order // 2:
-        sos = signal.zpk2sos(z, p, k)
-        sos.setflags(write=False)
-        return sos
-    pos = pos[np.lexsort([np.abs(pos.imag), pos.real])]
-    neg = neg[np.lexsort([np.abs(neg.imag), neg.real])]
-    pc = (pos + neg.conj()) / 2
-    pc = pc[np.argsort(np.abs(1 - np.abs(pc)), kind="stable")[::-1]]
-    sos = np.empty((order // 2, 6))
-    sos[:, :3] = (1.0, 2.0, 1.0)
-    sos[:, 3] = 1.0
-    sos[:, 4] = -pc.real - pc.real
-    sos[:, 5] = pc.real * pc.real + pc.imag * pc.imag
-    sos[0, :3] = sos[0, :3] * float(np.real(k))
+    """``scipy.signal.butter(order, cutoff_hz, fs=sample_rate_hz, output="sos")``, read-only and
+    cached per design (a record's drive frequency and rate repeat across a campaign)."""
+    sos = signal.butter(order, cutoff_hz, btype="lowpass", fs=sample_rate_hz, output="sos")
     sos.setflags(write=False)
     return sos
 
 
-def _butter_zpk(order, cutoff_hz, sample_rate_hz):
-    """``scipy.signal.butter(order, cutoff_hz, fs=sample_rate_hz, output="zpk")``, the same
-    operations (prototype poles, pre-warped cut-off, bilinear transform) without scipy's
-    per-call validation and array-API dispatch, which cost more than the arithmetic."""
-    wn = np.asarray(cutoff_hz, dtype=np.float64) / (sample_rate_hz / 2)
-    if not 0 < wn < 1:
-        return signal.butter(order, cutoff_hz, btype="lowpass", fs=sample_rate_hz,
-                             output="zpk")
-    warped = float(2 * 2.0 * np.tan(np.pi * wn / 2.0))
-    p = warped * _butter_prototype(order)
-    k = 1.0 * warped**order
-    fs2 = 2.0 * 2.0
-    p_z = (fs2 + p) / (fs2 - p)
-    z_z = np.concatenate((np.zeros(0), -np.ones(order)))
-    k_z = k * np.real(np.prod(fs2 - np.zeros(0)) / np.prod(fs2 - p))
-    return z_z, p_z, k_z
-
-
-@lru_cache(maxsize=16)
-def _butter_prototype(order):
-    """Poles of the analog Butterworth prototype (`scipy.signal.buttap`)."""
-    m = np.arange(-order + 1, order, 2, dtype=np.float64)
-    p = -np.exp(1j * np.pi * m / (2 * order))
-    p.setflags(write=False)
-    return p
-
-
 @lru_cache(maxsize=64)
 def _hann(n):
-    w = np.hanning(n)
+    w = signal.windows.hann(n)
     w.setflags(write=False)
     return w
 
 
 def sos_response(sos, frequency_hz, sample_rate_hz):
-    """Complex response of second-order sections at the given frequencies.
-
-    ``scipy.signal.sosfreqz(sos, worN=frequency_hz, fs=sample_rate_hz)[1]`` with the same
-    arithmetic (Horner in ``exp(-i w)`` per section), without its per-call validation,
-    which costs more than the evaluation at a handful of frequencies.
+    """Complex response of second-order sections at the given frequencies
+    (`scipy.signal.sosfreqz`).
 
     Parameters
     ----------
@@ -337,17 +287,8 @@ def sos_response(sos, frequency_hz, sample_rate_hz):
     -------
     ndarray of complex
     """
-    w = 2 * np.pi * np.atleast_1d(np.asarray(frequency_hz, float)) / sample_rate_hz
-    zm1 = np.exp(-1j * w)
-    h = 1.0
-    for row in np.asarray(sos, float):
-        num = np.full_like(zm1, row[2])
-        den = np.full_like(zm1, row[5])
-        for i in (1, 0):
-            num = row[i] + num * zm1
-            den = row[3 + i] + den * zm1
-        h = h * (num / den)
-    return h
+    f = np.atleast_1d(np.asarray(frequency_hz, float))
+    return signal.sosfreqz(np.asarray(sos, float), worN=f, fs=sample_rate_hz)[1]
 
 
 def zero_phase_filter(sos, data, sample_rate_hz, frequency_hz):
@@ -370,30 +311,8 @@ def zero_phase_filter(sos, data, sample_rate_hz, frequency_hz):
 
 @lru_cache(maxsize=256)
 def _sosfilt_zi(sos_bytes, n_sections):
-    """``scipy.signal.sosfilt_zi(sos)``, bit for bit, with one batched solve.
-
-    Per section, ``lfilter_zi`` solves ``(I - A) zi = B`` with ``I - A = [[1 + a1, -1],
-    [a2, 1]]`` (companion matrix of ``[1, a1, a2]``) and ``B = b[1:] - a[1:] b0``; each
-    section's state is scaled by the DC gains ``sum(b)/sum(a)`` of the sections before it.
-    A stacked `numpy.linalg.solve` runs the same LAPACK solve per section.
-    """
-    sos = np.frombuffer(sos_bytes, float).reshape(n_sections, 6)
-    b, a = sos[:, :3], sos[:, 3:]
-    if not np.all(a[:, 0] == 1.0):
-        zi = signal.sosfilt_zi(sos)
-        zi.setflags(write=False)
-        return zi
-    i_minus_a = np.empty((n_sections, 2, 2))
-    i_minus_a[:, 0, 0] = 1.0 - (-a[:, 1])
-    i_minus_a[:, 0, 1] = -1.0
-    i_minus_a[:, 1, 0] = 0.0 - (-a[:, 2])
-    i_minus_a[:, 1, 1] = 1.0
-    rhs = b[:, 1:] - a[:, 1:] * b[:, :1]
-    zi = np.linalg.solve(i_minus_a, rhs[:, :, None])[:, :, 0]
-    scale = 1.0
-    for s in range(n_sections):
-        zi[s] = scale * zi[s]
-        scale *= ((b[s, 0] + b[s, 1]) + b[s, 2]) / ((a[s, 0] + a[s, 1]) + a[s, 2])
+    """``scipy.signal.sosfilt_zi`` of the sections, read-only and cached per design."""
+    zi = signal.sosfilt_zi(np.frombuffer(sos_bytes, float).reshape(n_sections, 6))
     zi.setflags(write=False)
     return zi
 
@@ -834,6 +753,9 @@ def condition(time_s, displacement_mm, force_kN, *, frequency_hz=None, velocity_
         sig = [xr, fr] + ([vr] if v_in is not None else [])
         if use is None:  # lstsq of sig on [1, u, u^2, cos, sin], normal equations in one pass
             coef = solve_normal(*drift_normal_equations(u, cos_d, sin_d, np.stack(sig)))
+        elif isinstance(use, slice):  # the same over a contiguous valid span
+            coef = solve_normal(*drift_normal_equations(
+                u[use], cos_d[use], sin_d[use], np.stack([a[use] for a in sig])))
         elif not quadratic:
             design = np.column_stack([np.ones_like(u), u, cos_d, sin_d])
             coef = lstsq(design[use], np.column_stack(sig)[use])
@@ -851,13 +773,18 @@ def condition(time_s, displacement_mm, force_kN, *, frequency_hz=None, velocity_
         a_d = ar - 2 * cx[2] / span**2
         if fixture_mass_kg:
             f_d = f_d - 1e-6 * fixture_mass_kg * a_d
-        full_d = (x_full - (cx[0] + cx[1] * uf + cx[2] * uf * uf),
-                  v_full - (_trend_v_full(coef, uf, span) if v_in is not None
-                            else (cx[1] + 2 * cx[2] * uf) / span))
-        return x_d, f_d, v_d, a_d, full_d, trend
+        return x_d, f_d, v_d, a_d, coef, trend
+
+    def full_rate(coef):
+        """Filtered displacement and velocity at the input rate, the same trend removed."""
+        cx = coef[:3, 0]
+        return (x_full - (cx[0] + cx[1] * uf + cx[2] * uf * uf),
+                v_full - (_trend_v_full(coef, uf, span) if v_in is not None
+                          else (cx[1] + 2 * cx[2] * uf) / span))
 
     cos_d, sin_d = np.cos(omega * tc), np.sin(omega * tc)
-    xf, ff, vf, acc, full, trend = detrend(None if valid.all() else valid, omega, cos_d, sin_d)
+    xf, ff, vf, acc, drift_coef, trend = detrend(None if valid.all() else valid, omega, cos_d,
+                                                 sin_d)
     steps.append("mean and quadratic drift removed (fitted jointly with the drive sinusoid)")
     if fixture_mass_kg:
         steps.append(f"fixture inertia removed: F - m a with m = {fixture_mass_kg:g} kg")
@@ -871,6 +798,7 @@ def condition(time_s, displacement_mm, force_kN, *, frequency_hz=None, velocity_
     for _ in range(2):
         if len(bounds) == 0:
             break
+        before = bounds
         sl = slice(bounds[0, 0], bounds[-1, 1])
         omega = _refine_omega(tc[sl], xf[sl], valid[sl], omega)
         # drive phase at the refined omega, evaluated once for the cycle selection, the
@@ -880,6 +808,8 @@ def condition(time_s, displacement_mm, force_kN, *, frequency_hz=None, velocity_
         trig = (th, np.cos(th), np.sin(th))
         bounds, amps, dropped, phase = _select_cycles(xf, tc, omega, valid, fs, name,
                                                       min_cycles, span=sl, trig=trig[1:])
+        if np.array_equal(bounds, before):
+            break  # the same cycles: a second refinement would fit the same span
     # the ramps carry the drive's phase too: with few steady cycles, a sine fit under a free
     # piecewise-linear envelope over every driven cycle (ramps included, rest excluded) uses
     # all of the record's phase information (its envelope misfit on a raised-cosine ramp
@@ -900,13 +830,15 @@ def condition(time_s, displacement_mm, force_kN, *, frequency_hz=None, velocity_
         # whole-record trend (unequally into force and displacement, biasing K by ~0.1-0.4 %):
         # the trend is fitted again on the steady span only (also with few cycles, where the
         # dropped edge cycles may be the ramps themselves)
-        use = valid.copy()
-        use[:bounds[0, 0]] = False
-        use[bounds[-1, 1]:] = False
+        use = slice(int(bounds[0, 0]), int(bounds[-1, 1]))
+        if not valid[use].all() or len(bounds) < RELIABLE_CYCLES:
+            mask = np.zeros(len(valid), bool)
+            mask[use] = valid[use]
+            use = mask
         # (over fewer than 5 cycles a quadratic trend takes a share of the noise common to
         # all cycles, which the cycle-to-cycle scatter cannot see: a straight line then)
-        xf, ff, vf, acc, full, trend = detrend(use, omega, trig[1], trig[2],
-                                               quadratic=len(bounds) >= RELIABLE_CYCLES)
+        xf, ff, vf, acc, drift_coef, trend = detrend(use, omega, trig[1], trig[2],
+                                                     quadratic=len(bounds) >= RELIABLE_CYCLES)
         amps = _cycle_amplitudes(xf, tc, omega, bounds, trig=trig[1:])
         steps.append("drift re-fitted on the steady cycles only (ramps and rest excluded)")
     f_est = omega / (2 * np.pi)
@@ -951,7 +883,7 @@ def condition(time_s, displacement_mm, force_kN, *, frequency_hz=None, velocity_
                        sample_rate_hz=fs, phase_rad=phase, time_ref_s=t_ref,
                        cycles=bounds, cycle_amplitude_mm=amps, amplitude_mm=float(np.median(amps)),
                        mean_force_kN=mean_f, mean_displacement_mm=mean_x, band_hz=band, sos=sos,
-                       filter_rate_hz=fs_filter, decimation=q, full_rate=full,
+                       filter_rate_hz=fs_filter, decimation=q, full_rate=full_rate(drift_coef),
                        channel_skew_s=skew, fixture_mass_kg=float(fixture_mass_kg or 0.0),
                        dropped_cycles=dropped, steps=steps, name=name,
                        metadata_frequency_hz=(float(frequency_hz) if frequency_hz is not None

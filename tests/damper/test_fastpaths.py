@@ -1,7 +1,7 @@
 """The fast paths of the per-record analysis give the numbers of the reference paths.
 
 References: statsmodels OLS with cluster-robust covariance (`damper.ols` replaces it on every
-record), ``scipy.signal.butter(..., output="sos")`` (`damper.conditioning._butter_lowpass`)
+record), ``scipy.signal.butter(..., output="sos")`` (cached by `damper.conditioning.lowpass_sos`)
 and pandas tables built eagerly (the per-cycle tables are now built on first access).
 """
 import numpy as np
@@ -11,7 +11,7 @@ from scipy import signal
 from statsmodels.regression.linear_model import RegressionResultsWrapper
 
 from damper.analysis import analyze_record
-from damper.conditioning import _butter_lowpass, lowpass_sos, sos_response, zero_phase_filter
+from damper.conditioning import lowpass_sos, zero_phase_filter
 from damper.estimators import estimate_all, joint_least_squares
 from damper.ols import cluster_ols, statsmodels_cluster_ols
 from labdata.virtuallab.actuator import LinearElement, simulate_actuator_test
@@ -96,18 +96,7 @@ def test_restoring_force_fast_path_equals_statsmodels(record):
     assert any(v is res for v in terms.values())
 
 
-@pytest.mark.parametrize("order", [2, 4, 6, 8])
-def test_butterworth_sections_bit_for_bit(order):
-    for fs in (1000.0, 2000.0, 2500.0):
-        for f0 in np.linspace(0.5, 30.0, 97):
-            hi = min(5 * f0, 0.45 * fs)
-            ref = signal.butter(order, hi, btype="lowpass", fs=fs, output="sos")
-            np.testing.assert_array_equal(_butter_lowpass(order, hi, fs), ref)
-
-
-def test_odd_order_falls_back_to_scipy_and_lowpass_sos_is_writable():
-    ref = signal.butter(3, 70.0, fs=2000.0, output="sos")
-    np.testing.assert_array_equal(_butter_lowpass(3, 70.0, 2000.0), ref)
+def test_lowpass_sos_is_the_cached_scipy_design_and_writable():
     sos, band = lowpass_sos(14.0, 2000.0)
     np.testing.assert_array_equal(sos, signal.butter(4, 70.0, fs=2000.0, output="sos"))
     assert band == (0.0, 70.0)
@@ -147,16 +136,6 @@ def test_zero_phase_filter_equals_scipy_sosfiltfilt(f0):
         out = zero_phase_filter(sos, data, 2000.0, f0)
         np.testing.assert_array_equal(out, ref)
         assert out.shape == ref.shape
-
-
-def test_sos_response_equals_sosfreqz():
-    for f0 in np.linspace(0.5, 30.0, 60):
-        sos, _ = lowpass_sos(f0, 2000.0)
-        freqs = f0 * np.arange(1, 6)
-        ref = signal.sosfreqz(sos, worN=freqs, fs=2000.0)[1]
-        np.testing.assert_allclose(sos_response(sos, freqs, 2000.0), ref, rtol=1e-14, atol=0)
-        ref1 = signal.sosfreqz(sos, worN=np.atleast_1d(0.7 * f0), fs=2000.0)[1]
-        np.testing.assert_allclose(sos_response(sos, 0.7 * f0, 2000.0), ref1, rtol=1e-14)
 
 
 def test_analysis_with_lazy_parts_pickles_and_keeps_its_numbers(record):

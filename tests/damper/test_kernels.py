@@ -1,6 +1,6 @@
 """The compiled kernels and the restructured least squares equal their references.
 
-References: ``scipy.signal.sosfiltfilt`` / ``sosfilt_zi`` / ``butter`` (bit for bit),
+References: ``scipy.signal.sosfiltfilt`` (bit for bit),
 ``numpy.bincount`` (bit for bit), ``numpy.linalg.solve`` and ``numpy.linalg.lstsq`` (to
 rounding, tolerances stated), and, end to end, a straightforward reference pipeline: the
 same analysis with every fast path replaced by the plain numpy/scipy/statsmodels call it
@@ -15,7 +15,7 @@ from scipy import signal
 
 from damper import conditioning, diagnostics, estimators, lsq, ols
 from damper.analysis import analyze_record
-from damper.conditioning import _butter_zpk, _sosfilt_zi, lowpass_sos, zero_phase_filter
+from damper.conditioning import lowpass_sos, zero_phase_filter
 from damper.numba_kernels import (chirp_normal_equations, drift_normal_equations, filtfilt_odd,
                                   group_score_sums, harmonic_normal_equations, label_sums,
                                   range_sums, solve_small)
@@ -55,18 +55,6 @@ def test_zero_phase_filter_one_and_two_dimensional_inputs():
     block = rng.standard_normal((5000, 4))[:, ::2]
     assert np.array_equal(zero_phase_filter(sos, block, 2000.0, 7.0),
                           signal.sosfiltfilt(sos, block, axis=0, padtype="odd", padlen=142))
-
-
-def test_sosfilt_zi_and_butter_zpk_bit_for_bit():
-    for order in (1, 2, 3, 4, 6):
-        for fs in (500.0, 2000.0):
-            for cut in np.linspace(0.3, 0.45 * fs, 5):
-                z, p, k = signal.butter(order, cut, fs=fs, output="zpk")
-                z2, p2, k2 = _butter_zpk(order, cut, fs)
-                assert np.array_equal(z, z2) and np.array_equal(p, p2) and k == k2
-                sos = signal.butter(order, cut, fs=fs, output="sos")
-                assert np.array_equal(_sosfilt_zi.__wrapped__(sos.tobytes(), sos.shape[0]),
-                                      signal.sosfilt_zi(sos))
 
 
 def test_label_and_range_sums_equal_bincount_bit_for_bit():
