@@ -28,6 +28,15 @@ Choices, and why:
   ``sin(w dt)/(w dt) - 1`` (-6e-4 at 19 Hz and 2 kHz) is divided out at ``f0``.
 - Whole cycles start at the displacement maxima of the fitted drive, where the velocity is zero,
   so a loop that is one sample short or long changes its area only to second order.
+- Any drive frequency (no floor or ceiling in Hz; at least `MIN_SAMPLES_PER_CYCLE` samples a
+  cycle): a spectral peak first, then a sine fit over the steady cycles (and, with fewer than
+  five of them, under a free envelope over the ramps too), so that a tapered envelope, a
+  smoothing filter or a mean offset does not bias it. A metadata frequency is only compared:
+  a mismatch is a QC note with the number (``strict`` refuses it).
+- Steady cycles come from the measured amplitude envelope (`steady_plateau`): rest, ramp-up
+  and ramp-down cycles are excluded and counted; the drift is then re-fitted on the steady
+  span, because a constant-amplitude sinusoid misfits the ramps and the misfit would leak into
+  a whole-record trend.
 """
 from __future__ import annotations
 
@@ -48,7 +57,8 @@ from .numba_kernels import (chirp_normal_equations, drift_normal_equations, filt
 __all__ = ["Conditioned", "condition", "estimate_frequency", "velocity_from_displacement",
            "acceleration_from_displacement", "lowpass_sos", "check_clipping",
            "correct_channel_skew", "cycle_samples", "zero_phase_filter", "sos_response",
-           "MIN_CYCLES", "FREQUENCY_TOLERANCE"]
+           "steady_plateau", "MIN_CYCLES", "RELIABLE_CYCLES", "FREQUENCY_TOLERANCE",
+           "MIN_SAMPLES_PER_CYCLE", "FEW_SAMPLES_PER_CYCLE"]
 
 MIN_CYCLES = 2              # whole steady cycles the estimators need (intervals: n - 1 df)
 RELIABLE_CYCLES = 5         # fewer steady cycles than this get a QC warning

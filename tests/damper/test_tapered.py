@@ -160,3 +160,24 @@ def test_friction_flagged_linear_not():
                                         1.0, 5.0, rig=rig, n_cycles=12, rng=rng)
         false += analyze_record(rec).diagnostics["yield_friction"].flagged
     assert false <= 2
+
+
+def test_low_samples_per_cycle_with_quantised_velocity():
+    """50 samples a cycle (UTFPR-like: 1 Hz at 50 Hz, 1.8 s at rest first) with a measured
+    velocity channel quantised to 0.5 mm/s: every estimator stays within 1 % (K) and 5 % (C)."""
+    rig = Rig(startup_cycles=2.0, rampdown_cycles=1.0, rest_s=1.8)
+    # kN/mm, N s/mm: loss factor ~1 (with an MR-damper-like 6 the small elastic part of the
+    # force, not the sampling, sets K's random error at 30 dB: see the intervals)
+    k, c = 0.02, 3.0
+    rec, truth = simulate_actuator_test(LinearElement(k, c), 1.0, 10.0, 0.12, rig=rig,
+                                        n_cycles=12, sample_rate_hz=50.0,
+                                        rng=np.random.default_rng(4))
+    d = rec.data
+    v = np.gradient(d["displacement_mm"].to_numpy(), d["time_s"].to_numpy())
+    d["velocity_mm_s"] = np.round(v / 0.5) * 0.5
+    a = analyze_record(rec)
+    assert a.diagnostics["sampling"].value == pytest.approx(50, rel=1e-3)
+    for m, e in a.estimates.items():
+        assert e.stiffness_kN_mm == pytest.approx(truth["stiffness_kN_mm"], rel=0.01), m
+        assert e.damping_Ns_mm == pytest.approx(truth["damping_Ns_mm"], rel=0.05), m
+    assert a.conditioned.dropped_cycles["ramp_up"] >= 1

@@ -206,3 +206,26 @@ def test_belleville_element_goes_flat_and_carries_the_preload():
     k_after = (st.force_kN(s_flat + 0.02, 0) - st.force_kN(s_flat + 0.01, 0)) / 0.01
     assert k_after > 10 * k_before
     assert st.force_kN(-10.0, 0.0) == pytest.approx(-10.0)
+
+
+def test_tapered_drive_with_rest_follows_its_envelope():
+    """Rest (x = 0), raised-cosine ramp up, steady, raised-cosine ramp down back to 0; the
+    element force follows the true kinematics (a linear element: F = K x + C v exactly)."""
+    f, rest = 2.0, 0.6
+    rig = replace(IDEAL_RIG, startup_cycles=2.0, rampdown_cycles=1.5, rest_s=rest)
+    rec, truth = simulate_actuator_test(LinearElement(4.0, 50.0), f, 1.0, 0.0, rig=rig,
+                                        n_cycles=3, sample_rate_hz=400.0,
+                                        rng=np.random.default_rng(0))
+    t, x = rec.data["time_s"].to_numpy(), rec.data["displacement_mm"].to_numpy()
+    assert truth["rest_s"] == rest and truth["steady_cycles"] == 3
+    assert truth["rampdown_s"] == pytest.approx(1.5 / f)
+    assert t[-1] == pytest.approx(rest + (2.0 + 3 + 1.5) / f, abs=1 / 400)
+    assert np.all(x[t < rest] == 0)
+    steady = (t >= rest + 2.0 / f) & (t <= rest + 5.0 / f)
+    np.testing.assert_allclose(x[steady], np.sin(2 * np.pi * f * (t[steady] - rest)), atol=1e-12)
+    assert np.abs(x[t > t[-1] - 0.05 / f]).max() < 0.01  # back at rest at the end
+    # force = K x + C v with v the derivative of the enveloped drive (central differences)
+    fk = rec.data["force_kN"].to_numpy()
+    v = np.gradient(x, t)
+    inner = slice(2, -2)
+    np.testing.assert_allclose(fk[inner], 4.0 * x[inner] + 0.05 * v[inner], atol=2e-3)
