@@ -53,6 +53,24 @@ def build(ctx) -> Section:
         if "nonlinear" in table else []
     s.text(f"Nonlinearity flagged in {len(flagged)} record(s)"
            + (f": {', '.join(map(str, flagged))}." if flagged else "."))
+    if "yield_friction_flagged" in table:
+        yf = table[table["yield_friction_flagged"].astype(bool)]
+        if len(yf):
+            s.text(f"Yield/friction force (a rectangular loop: the force switches at each "
+                   f"velocity reversal) in {len(yf)} record(s): "
+                   + ", ".join(f"{r['record']} {1e3 * r['yield_force_kN']:.3g} N "
+                               f"[{1e3 * r['yield_force_ci_low_kN']:.3g}, "
+                               f"{1e3 * r['yield_force_ci_high_kN']:.3g}]"
+                               for _, r in yf.iterrows())
+                   + "; their K and C are first-harmonic equivalents at the tested amplitude.")
+    for qc, what in (("frequency_metadata_flagged", "drive frequency differs from the "
+                      "metadata by more than 2 % (the measured one is used)"),
+                     ("cycle_count_flagged", "fewer than 5 whole steady cycles (wide "
+                      "intervals)"),
+                     ("sampling_flagged", "fewer than 20 samples a drive cycle")):
+        if qc in table and table[qc].astype(bool).any():
+            names = table.loc[table[qc].astype(bool), "record"].astype(str).tolist()
+            s.text(f"QC: {what}: {', '.join(names)}.", "warn")
 
     # the thesis surfaces at each test point (they were fitted over 0.5-2 mm, 4.5-19 Hz)
     x, y = table["amplitude_mm"].to_numpy(float), table["frequency_hz"].to_numpy(float)
