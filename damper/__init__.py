@@ -8,7 +8,8 @@ objects with intervals and plain-language diagnostics:
 - `damper.estimators` -- slope (thesis), energy ellipse, harmonic complex stiffness
   (ISO 4664-1 / ASTM D5992) and joint least squares (statsmodels), per cycle and per record;
 - `damper.diagnostics` -- harmonic distortion, restoring-force surface, Coulomb friction,
-  yield/friction force (rectangular loops), rig checks, estimator agreement, and dependence on amplitude/preload/frequency across records;
+  yield/friction force (rectangular loops), rig checks, estimator agreement, and dependence
+  on amplitude/preload/frequency across records;
 - `damper.analysis` -- the per-record pipeline (`analyze_record`, `analyze_arrays`,
   `results_table`) and the QC diagnostics (frequency vs metadata, cycle count, sampling,
   metadata estimated from the data);

@@ -75,8 +75,9 @@ def test_frequency_disagrees_with_metadata():
     used); strict mode refuses it."""
     rec, _ = _rec()
     rec.meta["frequency_hz"] = 10.0
-    with pytest.raises(InputError, match=r"r1: the displacement oscillates at (6\.99\d*|7(\.0+)?) Hz but "
-                                         r"the metadata frequency_hz is 10 Hz \(-30\.00 % apart"):
+    with pytest.raises(InputError, match=r"r1: the displacement oscillates at "
+                                         r"(6\.99\d*|7(\.0+)?) Hz but the metadata "
+                                         r"frequency_hz is 10 Hz \(-30\.00 % apart"):
         analyze_record(rec, strict=True)
     a = analyze_record(rec)
     assert a.conditioned.frequency_hz == pytest.approx(7.0, rel=1e-4)
