@@ -167,12 +167,15 @@ def _format_table(table):
         out[f"C_{m}_Ns_mm"] = [f"{a:.4g}±{(h - lo) / 2:.2g}" for a, lo, h in zip(c, clo, chi)]
     if "loss_factor" in table.columns:
         out["tan_delta"] = table["loss_factor"].map(lambda v: f"{v:.3g}")
-    flags = []
+    from .analysis import QC_DIAGNOSTICS
+    flags, qc = [], []
     for _, row in table.iterrows():
         f = [c[:-len("_flagged")] for c in table.columns
              if c.endswith("_flagged") and row[c] and not c.startswith("amplitude_shortfall")]
-        flags.append(",".join(f) if f else "linear")
+        flags.append(",".join(d for d in f if d not in QC_DIAGNOSTICS) or "linear")
+        qc.append(",".join(d for d in f if d in QC_DIAGNOSTICS) or "-")
     out["diagnostics"] = flags
+    out["qc"] = qc
     return out.to_string(index=False)
 
 
