@@ -31,7 +31,11 @@ JSON (--json): an object with
             M_stiffness_ci_low_kN_mm, M_stiffness_ci_high_kN_mm, M_damping_Ns_mm,
             M_damping_ci_low_Ns_mm, M_damping_ci_high_Ns_mm; loss_factor (+ _ci_low,
             _ci_high), phase_deg; per diagnostic D: D_value_<unit>, D_flagged, D_verdict;
-            nonlinear (any nonlinearity diagnostic or the agreement check flagged)
+            nonlinear (any nonlinearity diagnostic or the agreement check flagged);
+            ramp_up_cycles, ramp_down_cycles (excluded from the steady cycles);
+            yield_force_kN (+ _ci_low_kN, _ci_high_kN); with --model: model (the
+            chosen law) and per fitted law L: L_nrmse_pct (RMS residual over the peak
+            force), L_correlation, L_<parameter with unit> (+ _ci_low, _ci_high)
   failures  list of {source, message} for files or records that could not be analysed
   dependence  per target (stiffness_kN_mm, damping_Ns_mm) and variable (amplitude_mm,
             preload_kn, frequency_hz): {value (change over the range, %), flagged,
@@ -73,9 +77,13 @@ def load_actuator_records(paths):
 def _analyse(paths, args):
     from .analysis import analyze_records
     records, failures = load_actuator_records(paths)
+    if args.min_cycles < 2:
+        raise InputError(f"--min-cycles {args.min_cycles}: at least 2 whole cycles are needed "
+                         "for an interval")
     analyses, bad = analyze_records(records, min_cycles=args.min_cycles,
                                     correct_skew=not args.no_skew_correction,
-                                    correct_fixture=not args.no_fixture_correction)
+                                    correct_fixture=not args.no_fixture_correction,
+                                    strict=args.strict, model=getattr(args, "model", None))
     failures += bad
     if not analyses:
         if failures:
@@ -128,6 +136,11 @@ def _cmd_analyze(args) -> int:
                    and d.name != "amplitude_shortfall"]
         for name, d in flagged:
             print(f"! {name}: {d.name}: {d.verdict}")
+        for a in analyses:
+            if a.model_fit is not None:
+                print(f"{a.name}: force law {a.model_fit.chosen} ({a.model_fit.reason})")
+                for fit in a.model_fit.fits.values():
+                    print(f"  {fit.summary()}")
         for target, res in dep.items():
             for v, d in res.items():
                 if d["flagged"]:
@@ -154,12 +167,15 @@ def _format_table(table):
         out[f"C_{m}_Ns_mm"] = [f"{a:.4g}±{(h - lo) / 2:.2g}" for a, lo, h in zip(c, clo, chi)]
     if "loss_factor" in table.columns:
         out["tan_delta"] = table["loss_factor"].map(lambda v: f"{v:.3g}")
-    flags = []
+    from .analysis import QC_DIAGNOSTICS
+    flags, qc = [], []
     for _, row in table.iterrows():
         f = [c[:-len("_flagged")] for c in table.columns
              if c.endswith("_flagged") and row[c] and not c.startswith("amplitude_shortfall")]
-        flags.append(",".join(f) if f else "linear")
+        flags.append(",".join(d for d in f if d not in QC_DIAGNOSTICS) or "linear")
+        qc.append(",".join(d for d in f if d in QC_DIAGNOSTICS) or "-")
     out["diagnostics"] = flags
+    out["qc"] = qc
     return out.to_string(index=False)
 
 
@@ -204,8 +220,13 @@ def _common(p):
     p.add_argument("paths", nargs="+", metavar="FILE_OR_FOLDER",
                    help="actuator files (.csv/.txt/.lvm/.tdms) or campaign folders")
     p.add_argument("--json", action="store_true", help="print one JSON document (see below)")
-    p.add_argument("--min-cycles", type=int, default=5,
-                   help="fewest whole steady-state cycles a record must hold (default 5)")
+    p.add_argument("--min-cycles", type=int, default=2,
+                   help="fewest whole steady-state cycles a record must hold (default 2, what "
+                        "the estimators need; fewer than 5 get a QC warning and wide intervals)")
+    p.add_argument("--strict", action="store_true",
+                   help="refuse a record whose drive frequency disagrees with its metadata by "
+                        "more than 2 %% or that holds fewer than 5 steady cycles (default: a "
+                        "QC warning with the numbers)")
     p.add_argument("--no-skew-correction", action="store_true",
                    help="ignore channel_skew_s in the metadata")
     p.add_argument("--no-fixture-correction", action="store_true",
@@ -227,6 +248,11 @@ def register(subparsers) -> None:
                        formatter_class=raw)
     _common(a)
     a.add_argument("--figures", metavar="DIR", help="save a hysteresis-loop PNG per record")
+    a.add_argument("--model", choices=("linear", "bingham", "dahl", "boucwen", "auto"),
+                   default=None, help="also fit a force law to the measured force "
+                   "(scipy.optimize.least_squares): linear spring-dashpot, Bingham (Coulomb + "
+                   "viscous), Dahl, Bouc-Wen, or auto (the simplest law the data support); "
+                   "reports NRMSE of the peak force and parameter intervals")
     a.set_defaults(func=_cmd_analyze)
     s = sub.add_parser("surface", help="fit the 8-term response surface (or a formula) to K "
                        "or C", description="Analyse the records, then fit a response surface "

@@ -28,6 +28,15 @@ Choices, and why:
   ``sin(w dt)/(w dt) - 1`` (-6e-4 at 19 Hz and 2 kHz) is divided out at ``f0``.
 - Whole cycles start at the displacement maxima of the fitted drive, where the velocity is zero,
   so a loop that is one sample short or long changes its area only to second order.
+- Any drive frequency (no floor or ceiling in Hz; at least `MIN_SAMPLES_PER_CYCLE` samples a
+  cycle): a spectral peak first, then a sine fit over the steady cycles (and, with fewer than
+  five of them, under a free envelope over the ramps too), so that a tapered envelope, a
+  smoothing filter or a mean offset does not bias it. A metadata frequency is only compared:
+  a mismatch is a QC note with the number (``strict`` refuses it).
+- Steady cycles come from the measured amplitude envelope (`steady_plateau`): rest, ramp-up
+  and ramp-down cycles are excluded and counted; the drift is then re-fitted on the steady
+  span, because a constant-amplitude sinusoid misfits the ramps and the misfit would leak into
+  a whole-record trend.
 """
 from __future__ import annotations
 
@@ -48,10 +57,14 @@ from .numba_kernels import (chirp_normal_equations, drift_normal_equations, filt
 __all__ = ["Conditioned", "condition", "estimate_frequency", "velocity_from_displacement",
            "acceleration_from_displacement", "lowpass_sos", "check_clipping",
            "correct_channel_skew", "cycle_samples", "zero_phase_filter", "sos_response",
-           "MIN_CYCLES", "FREQUENCY_TOLERANCE"]
+           "steady_plateau", "MIN_CYCLES", "RELIABLE_CYCLES", "FREQUENCY_TOLERANCE",
+           "MIN_SAMPLES_PER_CYCLE", "FEW_SAMPLES_PER_CYCLE"]
 
-MIN_CYCLES = 5
-FREQUENCY_TOLERANCE = 0.02  # relative disagreement allowed between data and metadata
+MIN_CYCLES = 2              # whole steady cycles the estimators need (intervals: n - 1 df)
+RELIABLE_CYCLES = 5         # fewer steady cycles than this get a QC warning
+FREQUENCY_TOLERANCE = 0.02  # relative data/metadata disagreement beyond which QC warns
+MIN_SAMPLES_PER_CYCLE = 8   # below this the drive's harmonics cannot be resolved: refused
+FEW_SAMPLES_PER_CYCLE = 20  # below this (after the low-pass) a QC note says so
 _GAP_FACTOR = 1.5           # an interval this many times the median one is a gap
 _JITTER_TOL = 1e-3          # relative spread of intervals that calls for resampling
 
@@ -94,9 +107,16 @@ class Conditioned:
         Filtered displacement [mm] and velocity [mm/s] before decimation (sample ``j`` of the
         decimated grid is sample ``j * decimation`` here).
     dropped_cycles : dict
-        Counts of cycles dropped, by reason.
+        Counts of cycles dropped, by reason (``ramp_up``: start-up / rest cycles before the
+        steady plateau of the amplitude envelope, ``ramp_down``: tapering cycles after it,
+        ``off_amplitude``: cycles inside the plateau off its amplitude, ``edge``, ``invalid``).
     steps : list of str
         Processing steps applied, in order.
+    metadata_frequency_hz : float or None
+        Drive frequency the metadata gave (only compared with the data). [Hz]
+    qc : list of (str, str, str)
+        ``(code, severity, message)`` quality notes (frequency mismatch, few cycles, few
+        samples a cycle, metadata estimated from the data).
     """
 
     time_s: np.ndarray
@@ -124,6 +144,8 @@ class Conditioned:
     dropped_cycles: dict = field(default_factory=dict)
     steps: list = field(default_factory=list)
     name: str = "record"
+    metadata_frequency_hz: float = None
+    qc: list = field(default_factory=list)
     _trig: tuple = field(default=None, repr=False)
     # per-cycle [1, cos, sin] fits of displacement and force on the kept cycles, computed by
     # `condition` with exactly the harmonic estimator's regressors (None: not shared)
@@ -244,73 +266,23 @@ def lowpass_sos(frequency_hz, sample_rate_hz, order=4):
 
 @lru_cache(maxsize=256)
 def _butter_lowpass(order, cutoff_hz, sample_rate_hz):
-    """``scipy.signal.butter(order, cutoff_hz, fs=sample_rate_hz, output="sos")``, bit for bit.
-
-    ``zpk2sos`` spends most of the design's time on general pole-zero pairing; a Butterworth
-    low-pass of even order has all zeros at z = -1 and conjugate pole pairs only, so the
-    sections are written directly with scipy's pairing (conjugates averaged as
-    ``_cplxreal`` does, the pair nearest the unit circle last, the gain in the first).
-    """
-    z, p, k = _butter_zpk(order, cutoff_hz, sample_rate_hz)
-    pos, neg = p[p.imag > 0], p[p.imag < 0]
-    if order % 2 or not np.all(z == -1) or len(pos) != order // 2 or len(neg) != order // 2:
-        sos = signal.zpk2sos(z, p, k)
-        sos.setflags(write=False)
-        return sos
-    pos = pos[np.lexsort([np.abs(pos.imag), pos.real])]
-    neg = neg[np.lexsort([np.abs(neg.imag), neg.real])]
-    pc = (pos + neg.conj()) / 2
-    pc = pc[np.argsort(np.abs(1 - np.abs(pc)), kind="stable")[::-1]]
-    sos = np.empty((order // 2, 6))
-    sos[:, :3] = (1.0, 2.0, 1.0)
-    sos[:, 3] = 1.0
-    sos[:, 4] = -pc.real - pc.real
-    sos[:, 5] = pc.real * pc.real + pc.imag * pc.imag
-    sos[0, :3] = sos[0, :3] * float(np.real(k))
+    """``scipy.signal.butter(order, cutoff_hz, fs=sample_rate_hz, output="sos")``, read-only and
+    cached per design (a record's drive frequency and rate repeat across a campaign)."""
+    sos = signal.butter(order, cutoff_hz, btype="lowpass", fs=sample_rate_hz, output="sos")
     sos.setflags(write=False)
     return sos
 
 
-def _butter_zpk(order, cutoff_hz, sample_rate_hz):
-    """``scipy.signal.butter(order, cutoff_hz, fs=sample_rate_hz, output="zpk")``, the same
-    operations (prototype poles, pre-warped cut-off, bilinear transform) without scipy's
-    per-call validation and array-API dispatch, which cost more than the arithmetic."""
-    wn = np.asarray(cutoff_hz, dtype=np.float64) / (sample_rate_hz / 2)
-    if not 0 < wn < 1:
-        return signal.butter(order, cutoff_hz, btype="lowpass", fs=sample_rate_hz,
-                             output="zpk")
-    warped = float(2 * 2.0 * np.tan(np.pi * wn / 2.0))
-    p = warped * _butter_prototype(order)
-    k = 1.0 * warped**order
-    fs2 = 2.0 * 2.0
-    p_z = (fs2 + p) / (fs2 - p)
-    z_z = np.concatenate((np.zeros(0), -np.ones(order)))
-    k_z = k * np.real(np.prod(fs2 - np.zeros(0)) / np.prod(fs2 - p))
-    return z_z, p_z, k_z
-
-
-@lru_cache(maxsize=16)
-def _butter_prototype(order):
-    """Poles of the analog Butterworth prototype (`scipy.signal.buttap`)."""
-    m = np.arange(-order + 1, order, 2, dtype=np.float64)
-    p = -np.exp(1j * np.pi * m / (2 * order))
-    p.setflags(write=False)
-    return p
-
-
 @lru_cache(maxsize=64)
 def _hann(n):
-    w = np.hanning(n)
+    w = signal.windows.hann(n)
     w.setflags(write=False)
     return w
 
 
 def sos_response(sos, frequency_hz, sample_rate_hz):
-    """Complex response of second-order sections at the given frequencies.
-
-    ``scipy.signal.sosfreqz(sos, worN=frequency_hz, fs=sample_rate_hz)[1]`` with the same
-    arithmetic (Horner in ``exp(-i w)`` per section), without its per-call validation,
-    which costs more than the evaluation at a handful of frequencies.
+    """Complex response of second-order sections at the given frequencies
+    (`scipy.signal.sosfreqz`).
 
     Parameters
     ----------
@@ -325,17 +297,8 @@ def sos_response(sos, frequency_hz, sample_rate_hz):
     -------
     ndarray of complex
     """
-    w = 2 * np.pi * np.atleast_1d(np.asarray(frequency_hz, float)) / sample_rate_hz
-    zm1 = np.exp(-1j * w)
-    h = 1.0
-    for row in np.asarray(sos, float):
-        num = np.full_like(zm1, row[2])
-        den = np.full_like(zm1, row[5])
-        for i in (1, 0):
-            num = row[i] + num * zm1
-            den = row[3 + i] + den * zm1
-        h = h * (num / den)
-    return h
+    f = np.atleast_1d(np.asarray(frequency_hz, float))
+    return signal.sosfreqz(np.asarray(sos, float), worN=f, fs=sample_rate_hz)[1]
 
 
 def zero_phase_filter(sos, data, sample_rate_hz, frequency_hz):
@@ -358,30 +321,8 @@ def zero_phase_filter(sos, data, sample_rate_hz, frequency_hz):
 
 @lru_cache(maxsize=256)
 def _sosfilt_zi(sos_bytes, n_sections):
-    """``scipy.signal.sosfilt_zi(sos)``, bit for bit, with one batched solve.
-
-    Per section, ``lfilter_zi`` solves ``(I - A) zi = B`` with ``I - A = [[1 + a1, -1],
-    [a2, 1]]`` (companion matrix of ``[1, a1, a2]``) and ``B = b[1:] - a[1:] b0``; each
-    section's state is scaled by the DC gains ``sum(b)/sum(a)`` of the sections before it.
-    A stacked `numpy.linalg.solve` runs the same LAPACK solve per section.
-    """
-    sos = np.frombuffer(sos_bytes, float).reshape(n_sections, 6)
-    b, a = sos[:, :3], sos[:, 3:]
-    if not np.all(a[:, 0] == 1.0):
-        zi = signal.sosfilt_zi(sos)
-        zi.setflags(write=False)
-        return zi
-    i_minus_a = np.empty((n_sections, 2, 2))
-    i_minus_a[:, 0, 0] = 1.0 - (-a[:, 1])
-    i_minus_a[:, 0, 1] = -1.0
-    i_minus_a[:, 1, 0] = 0.0 - (-a[:, 2])
-    i_minus_a[:, 1, 1] = 1.0
-    rhs = b[:, 1:] - a[:, 1:] * b[:, :1]
-    zi = np.linalg.solve(i_minus_a, rhs[:, :, None])[:, :, 0]
-    scale = 1.0
-    for s in range(n_sections):
-        zi[s] = scale * zi[s]
-        scale *= ((b[s, 0] + b[s, 1]) + b[s, 2]) / ((a[s, 0] + a[s, 1]) + a[s, 2])
+    """``scipy.signal.sosfilt_zi`` of the sections, read-only and cached per design."""
+    zi = signal.sosfilt_zi(np.frombuffer(sos_bytes, float).reshape(n_sections, 6))
     zi.setflags(write=False)
     return zi
 
@@ -451,7 +392,7 @@ def _harmonic_design(t, omega, poly=0):
     return np.column_stack(cols)
 
 
-def estimate_frequency(time_s, x, f_min_hz=0.5):
+def estimate_frequency(time_s, x, f_min_hz=None):
     """Drive frequency of a (uniformly sampled) displacement record.
 
     Parameters
@@ -460,8 +401,9 @@ def estimate_frequency(time_s, x, f_min_hz=0.5):
         Uniform sample times. [s]
     x : ndarray
         Displacement. [mm]
-    f_min_hz : float
-        Lowest frequency searched (drift lies below). [Hz]
+    f_min_hz : float, optional
+        Lowest frequency searched; default 1.5 cycles over the record (slower content is drift,
+        not a drive: no fixed floor in Hz). [Hz]
 
     Returns
     -------
@@ -475,7 +417,9 @@ def estimate_frequency(time_s, x, f_min_hz=0.5):
     -----
     Peak of the Hann-windowed, twice zero-padded spectrum of the linearly detrended record,
     refined by parabolic interpolation of the log magnitude (error well below 1e-3 of a bin
-    for a clean peak). `condition` refines it further by Gauss-Newton on the steady cycles.
+    for a clean peak of constant amplitude). A tapered or transient envelope shifts this peak
+    (by a fraction of a bin): `condition` re-estimates the frequency by a sine fit over the
+    steady cycles only, which the envelope does not bias.
     """
     n = len(x)
     dt = (time_s[-1] - time_s[0]) / (n - 1)
@@ -486,6 +430,8 @@ def estimate_frequency(time_s, x, f_min_hz=0.5):
     win = _hann(n)
     spec = np.abs(rfft(xd * win, nfft))
     freqs = np.arange(len(spec)) / (nfft * dt)
+    if f_min_hz is None:
+        f_min_hz = 1.5 / max(n * dt, 1e-300)
     spec[freqs < f_min_hz] = 0.0
     k = int(np.argmax(spec))
     shift = 0.0
@@ -501,13 +447,24 @@ def estimate_frequency(time_s, x, f_min_hz=0.5):
     return float((k + shift) / (nfft * dt)), amp, resid
 
 
+def _driven_span(x):
+    """Slice of ``x`` without its leading and trailing runs at one constant value (rest)."""
+    n = len(x)
+    moved = np.flatnonzero(x != x[0])
+    i0 = max(int(moved[0]) - 1, 0) if len(moved) else 0
+    moved = np.flatnonzero(x != x[-1])
+    i1 = min(int(moved[-1]) + 2, n) if len(moved) else n
+    return slice(i0, i1) if i1 - i0 >= 64 else slice(0, n)
+
+
 def check_clipping(force_kN, name="record", channel="force_kN", min_fraction=0.002):
     """Raise `InputError` when a channel sits on a rail while the drive keeps going.
 
     A clipped channel spends many samples at exactly its extreme value while the fitted
     fundamental overshoots that value. Quantisation alone puts a few samples per cycle at the
     extreme but never lets the fundamental overshoot it by more than a few steps, so both
-    conditions are required.
+    conditions are required, and the samples at the rail must lie in more than one run (a
+    rail cuts every cycle; one flat peak, e.g. a dwell at the first turn, is not clipping).
 
     Parameters
     ----------
@@ -549,7 +506,9 @@ def check_clipping(force_kN, name="record", channel="force_kN", min_fraction=0.0
             ("upper", f.max(), f >= f.max() - tol, fit.max() - f.max()),
             ("lower", f.min(), f <= f.min() + tol, f.min() - fit.min())):
         count = int(at_rail.sum())
-        if count >= need and overshoot > max(3 * step, 0.02 * amp):
+        # a rail cuts every cycle: samples at the extreme in one run only are one flat peak
+        runs = int(np.count_nonzero(np.diff(at_rail.astype(np.int8)) == 1) + at_rail[0])
+        if count >= need and runs >= 2 and overshoot > max(3 * step, 0.02 * amp):
             unit = channel.rsplit("_", 1)[-1] if "_" in channel else ""
             reach = extreme + (overshoot if side == "upper" else -overshoot)
             raise InputError(
@@ -591,7 +550,7 @@ def _as_float(a, what, name):
 def condition(time_s, displacement_mm, force_kN, *, frequency_hz=None, velocity_mm_s=None,
               channel_skew_s=0.0, fixture_mass_kg=0.0, min_cycles=MIN_CYCLES,
               frequency_tolerance=FREQUENCY_TOLERANCE, commanded_amplitude_mm=None,
-              name="record"):
+              name="record", strict=False):
     """Condition one actuator test.
 
     Parameters
@@ -603,7 +562,8 @@ def condition(time_s, displacement_mm, force_kN, *, frequency_hz=None, velocity_
     force_kN : array
         Load-cell force, same sign convention. [kN]
     frequency_hz : float, optional
-        Drive frequency from the metadata; checked against the data. [Hz]
+        Drive frequency from the metadata; only compared with the one estimated from the data
+        (a mismatch is a QC warning with the number; refused in ``strict`` mode). [Hz]
     velocity_mm_s : array, optional
         Measured velocity (filtered like the other channels); derived when absent. [mm/s]
     channel_skew_s : float
@@ -613,11 +573,14 @@ def condition(time_s, displacement_mm, force_kN, *, frequency_hz=None, velocity_
     min_cycles : int
         Fewest whole steady-state cycles accepted. [-]
     frequency_tolerance : float
-        Relative disagreement allowed between data and ``frequency_hz``. [-]
+        Relative disagreement of data and ``frequency_hz`` beyond which QC warns. [-]
     commanded_amplitude_mm : float, optional
         Only recorded (results are labelled by the measured amplitude). [mm]
     name : str
         Record name used in error messages.
+    strict : bool
+        Refuse (InputError) a frequency mismatch beyond ``frequency_tolerance`` and a record
+        with fewer than `RELIABLE_CYCLES` steady cycles, instead of a QC warning.
 
     Returns
     -------
@@ -626,8 +589,9 @@ def condition(time_s, displacement_mm, force_kN, *, frequency_hz=None, velocity_
     Raises
     ------
     InputError
-        Unequal or too short channels, non-increasing time, no motion, clipped force, a drive
-        frequency that disagrees with the metadata, fewer than ``min_cycles`` steady cycles.
+        Unequal or too short channels, non-increasing time, no motion, clipped force, fewer
+        than `MIN_SAMPLES_PER_CYCLE` samples a cycle, fewer than ``min_cycles`` steady cycles
+        (in ``strict`` mode also a frequency mismatch or fewer than `RELIABLE_CYCLES`).
 
     Notes
     -----
@@ -718,15 +682,28 @@ def condition(time_s, displacement_mm, force_kN, *, frequency_hz=None, velocity_
         raise InputError(f"{name}: displacement_mm shows no drive motion: the strongest "
                          f"sinusoid ({f_est:.3g} Hz) has amplitude {x_amp:.3g} mm against "
                          f"{x_res:.3g} mm RMS of everything else")
-    if frequency_hz is not None and np.isfinite(frequency_hz):
-        rel = abs(f_est - frequency_hz) / frequency_hz
-        if rel > frequency_tolerance:
-            raise InputError(f"{name}: the displacement oscillates at {f_est:.4g} Hz but the "
-                             f"metadata frequency_hz is {frequency_hz:.4g} Hz ({100 * rel:.1f} % "
-                             f"apart; tolerance {100 * frequency_tolerance:g} %)")
-    steps.append(f"drive frequency {f_est:.6g} Hz estimated from the displacement")
-    check_clipping(fv, name=name, channel="force_kN")
-    check_clipping(xv, name=name, channel="displacement_mm")
+    qc = []
+    spc = fs / f_est
+    if spc < MIN_SAMPLES_PER_CYCLE:
+        raise InputError(f"{name}: only {spc:.3g} samples a drive cycle ({fs:.4g} Hz sampling, "
+                         f"drive {f_est:.4g} Hz); at least {MIN_SAMPLES_PER_CYCLE} are needed to "
+                         "resolve the loop (resample the test faster)")
+    if spc < FEW_SAMPLES_PER_CYCLE:
+        qc.append(("few_samples_per_cycle", "warning",
+                   f"{spc:.3g} samples a drive cycle: the low-pass edge sits at "
+                   f"{min(5.0, 0.45 * spc):.2g} f0, so harmonics above it are lost and the "
+                   "distortion and friction diagnostics see only part of the loop"))
+    steps.append(f"drive frequency {f_est:.6g} Hz estimated from the displacement (spectral "
+                 "peak; re-fitted on the steady cycles below)")
+    # a rest period (the actuator holding still before or after the drive) sits at one value
+    # that may be the stroke's extreme: it is not a rail, so it is left out of the check
+    moving = _driven_span(xv)
+    share = 0.002 * len(xv) / max(moving.stop - moving.start, 1)  # the same sample count
+    check_clipping(fv[moving], name=name, channel="force_kN", min_fraction=share)
+    check_clipping(xv[moving], name=name, channel="displacement_mm", min_fraction=share)
+    if moving.start > 0 or moving.stop < len(xv):
+        steps.append(f"rest at the record's ends ({moving.start} samples before, "
+                     f"{len(xv) - moving.stop} after the drive) left out of the clipping check")
     omega = 2 * np.pi * f_est
     cycles_total = (t[-1] - t[0]) * f_est
     if cycles_total < min_cycles + 2:
@@ -773,49 +750,130 @@ def condition(time_s, displacement_mm, force_kN, *, frequency_hz=None, velocity_
 
     # --- drift: quadratic trend fitted jointly with the drive sinusoid --------------------
     u = tc / span
-    cos_d, sin_d = np.cos(omega * tc), np.sin(omega * tc)
-    sig = [xf, ff] + ([vf] if v_in is not None else [])
-    if valid.all():  # lstsq of sig on [1, u, u^2, cos, sin], the normal equations in one pass
-        coef = solve_normal(*drift_normal_equations(u, cos_d, sin_d, np.stack(sig)))
-    else:
-        design = np.column_stack([np.ones_like(u), u, u * u, cos_d, sin_d])
-        coef = lstsq(design[valid], np.column_stack(sig)[valid])
     uu = u * u
-    trend = coef[0] + u[:, None] * coef[1] + uu[:, None] * coef[2]
-    xf, ff = xf - trend[:, 0], ff - trend[:, 1]
-    cx = coef[:3, 0]
-    if v_in is not None:
-        vf = vf - trend[:, 2]
-    else:  # the derived velocity carries the trend's derivative
-        vf = vf - (cx[1] + 2 * cx[2] * u) / span
-    acc = acc - 2 * cx[2] / span**2
+    uf = tc_full / span
+    raw = (xf, ff, vf, acc)
+
+    def detrend(use, omega_d, cos_d=None, sin_d=None, quadratic=True):
+        """Remove the quadratic (or linear) trend fitted jointly with the drive sinusoid on
+        ``use``."""
+        xr, fr, vr, ar = raw
+        if cos_d is None:
+            cos_d, sin_d = np.cos(omega_d * tc), np.sin(omega_d * tc)
+        sig = [xr, fr] + ([vr] if v_in is not None else [])
+        if use is None:  # lstsq of sig on [1, u, u^2, cos, sin], normal equations in one pass
+            coef = solve_normal(*drift_normal_equations(u, cos_d, sin_d, np.stack(sig)))
+        elif isinstance(use, slice):  # the same over a contiguous valid span
+            coef = solve_normal(*drift_normal_equations(
+                u[use], cos_d[use], sin_d[use], np.stack([a[use] for a in sig])))
+        elif not quadratic:
+            design = np.column_stack([np.ones_like(u), u, cos_d, sin_d])
+            coef = lstsq(design[use], np.column_stack(sig)[use])
+            coef = np.insert(coef, 2, 0.0, axis=0)
+        else:
+            design = np.column_stack([np.ones_like(u), u, uu, cos_d, sin_d])
+            coef = lstsq(design[use], np.column_stack(sig)[use])
+        trend = coef[0] + u[:, None] * coef[1] + uu[:, None] * coef[2]
+        x_d, f_d = xr - trend[:, 0], fr - trend[:, 1]
+        cx = coef[:3, 0]
+        if v_in is not None:
+            v_d = vr - trend[:, 2]
+        else:  # the derived velocity carries the trend's derivative
+            v_d = vr - (cx[1] + 2 * cx[2] * u) / span
+        a_d = ar - 2 * cx[2] / span**2
+        if fixture_mass_kg:
+            f_d = f_d - 1e-6 * fixture_mass_kg * a_d
+        return x_d, f_d, v_d, a_d, coef, trend
+
+    def full_rate(coef):
+        """Filtered displacement and velocity at the input rate, the same trend removed."""
+        cx = coef[:3, 0]
+        return (x_full - (cx[0] + cx[1] * uf + cx[2] * uf * uf),
+                v_full - (_trend_v_full(coef, uf, span) if v_in is not None
+                          else (cx[1] + 2 * cx[2] * uf) / span))
+
+    cos_d, sin_d = np.cos(omega * tc), np.sin(omega * tc)
+    xf, ff, vf, acc, drift_coef, trend = detrend(None if valid.all() else valid, omega, cos_d,
+                                                 sin_d)
     steps.append("mean and quadratic drift removed (fitted jointly with the drive sinusoid)")
     if fixture_mass_kg:
-        ff = ff - 1e-6 * fixture_mass_kg * acc
         steps.append(f"fixture inertia removed: F - m a with m = {fixture_mass_kg:g} kg")
-    uf = tc_full / span
-    full = (x_full - (cx[0] + cx[1] * uf + cx[2] * uf * uf),
-            v_full - (_trend_v_full(coef, uf, span) if v_in is not None
-                      else (cx[1] + 2 * cx[2] * uf) / span))
 
     # --- whole cycles from displacement maximum to maximum -------------------------------
     # the drift fit's sinusoid columns are cos/sin(omega tc) at this omega: shared
     bounds, amps, dropped, phase = _select_cycles(xf, tc, omega, valid, fs, name, min_cycles,
                                                   trig=(cos_d, sin_d))
-    # refine the frequency on the steady cycles only (the ramp biases a whole-record fit)
-    sl = slice(bounds[0, 0], bounds[-1, 1])
-    omega = _refine_omega(tc[sl], xf[sl], valid[sl], omega)
+    # refine the frequency on the steady cycles only (a ramp or taper biases a whole-record
+    # estimate), select the steady cycles again at the refined frequency, and repeat once
+    for _ in range(2):
+        if len(bounds) == 0:
+            break
+        before = bounds
+        sl = slice(bounds[0, 0], bounds[-1, 1])
+        omega = _refine_omega(tc[sl], xf[sl], valid[sl], omega)
+        # drive phase at the refined omega, evaluated once for the cycle selection, the
+        # static force and (when ``Conditioned.omega`` reproduces omega bit for bit) the
+        # estimators
+        th = omega * tc
+        trig = (th, np.cos(th), np.sin(th))
+        bounds, amps, dropped, phase = _select_cycles(xf, tc, omega, valid, fs, name,
+                                                      min_cycles, span=sl, trig=trig[1:])
+        if np.array_equal(bounds, before):
+            break  # the same cycles: a second refinement would fit the same span
+    # the ramps carry the drive's phase too: with few steady cycles, a sine fit under a free
+    # piecewise-linear envelope over every driven cycle (ramps included, rest excluded) uses
+    # all of the record's phase information (its envelope misfit on a raised-cosine ramp
+    # moves the frequency by ~4e-6; with 5 or more steady cycles the steady fit, exactly
+    # unbiased, is precise enough and kept)
+    if dropped.get("ramp_up", 0) + dropped.get("ramp_down", 0) > 0 \
+            and len(bounds) < RELIABLE_CYCLES:
+        omega2 = _envelope_sine_omega(tc, xf, valid, omega, fs, bounds, amps)
+        if omega2 is not None and omega2 != omega:
+            omega = omega2
+            th = omega * tc
+            trig = (th, np.cos(th), np.sin(th))
+            bounds, amps, dropped, phase = _select_cycles(xf, tc, omega, valid, fs, name,
+                                                          min_cycles, span=sl, trig=trig[1:])
+    if len(bounds) and (dropped.get("ramp_up", 0) + dropped.get("ramp_down", 0) > 0
+                        or len(bounds) < RELIABLE_CYCLES):
+        # a constant-amplitude sinusoid misfits the ramps and rest, and the misfit leaks into a
+        # whole-record trend (unequally into force and displacement, biasing K by ~0.1-0.4 %):
+        # the trend is fitted again on the steady span only (also with few cycles, where the
+        # dropped edge cycles may be the ramps themselves)
+        use = slice(int(bounds[0, 0]), int(bounds[-1, 1]))
+        if not valid[use].all() or len(bounds) < RELIABLE_CYCLES:
+            mask = np.zeros(len(valid), bool)
+            mask[use] = valid[use]
+            use = mask
+        # (over fewer than 5 cycles a quadratic trend takes a share of the noise common to
+        # all cycles, which the cycle-to-cycle scatter cannot see: a straight line then)
+        xf, ff, vf, acc, drift_coef, trend = detrend(use, omega, trig[1], trig[2],
+                                                     quadratic=len(bounds) >= RELIABLE_CYCLES)
+        amps = _cycle_amplitudes(xf, tc, omega, bounds, trig=trig[1:])
+        steps.append("drift re-fitted on the steady cycles only (ramps and rest excluded)")
     f_est = omega / (2 * np.pi)
-    # drive phase at the refined omega, evaluated once for the cycle selection, the static
-    # force and (when ``Conditioned.omega`` reproduces omega bit for bit) the estimators
-    th = omega * tc
-    trig = (th, np.cos(th), np.sin(th))
-    bounds, amps, dropped, phase = _select_cycles(xf, tc, omega, valid, fs, name, min_cycles,
-                                                  span=sl, trig=trig[1:])
+    steps.append(f"drive frequency {f_est:.6g} Hz re-fitted on the steady cycles")
+    if frequency_hz is not None and np.isfinite(frequency_hz) and frequency_hz > 0:
+        rel = (f_est - frequency_hz) / frequency_hz
+        if abs(rel) > frequency_tolerance:
+            msg = (f"the displacement oscillates at {f_est:.6g} Hz but the metadata "
+                   f"frequency_hz is {frequency_hz:.6g} Hz ({100 * rel:+.2f} % apart; tolerance "
+                   f"{100 * frequency_tolerance:g} %)")
+            if strict:
+                raise InputError(f"{name}: {msg}; strict mode refuses the mismatch")
+            qc.append(("frequency_mismatch", "warning", msg + "; the measured frequency is used"))
     if len(bounds) < min_cycles:
         raise InputError(f"{name}: only {len(bounds)} whole steady-state cycles after dropping "
-                         f"the start-up transient, gaps and filter edges (need at least "
-                         f"{min_cycles}; record holds {cycles_total:.1f} cycles)")
+                         f"the ramps, gaps and filter edges (need at least {min_cycles}; record "
+                         f"holds {cycles_total:.1f} cycles: "
+                         + ", ".join(f"{v} {k}" for k, v in dropped.items() if v) + ")")
+    if len(bounds) < RELIABLE_CYCLES:
+        msg = (f"only {len(bounds)} whole steady cycles: the 95 % intervals use "
+               f"{len(bounds) - 1} degree(s) of freedom and are wide; at least "
+               f"{RELIABLE_CYCLES} give a reliable result")
+        if strict:
+            raise InputError(f"{name}: {msg} (strict mode)")
+        qc.append(("few_cycles", "warning", msg))
     # static force and position: trend plus residual mean over the kept whole cycles
     kept, labels = cycle_samples(bounds)
     kept.setflags(write=False)
@@ -835,9 +893,11 @@ def condition(time_s, displacement_mm, force_kN, *, frequency_hz=None, velocity_
                        sample_rate_hz=fs, phase_rad=phase, time_ref_s=t_ref,
                        cycles=bounds, cycle_amplitude_mm=amps, amplitude_mm=float(np.median(amps)),
                        mean_force_kN=mean_f, mean_displacement_mm=mean_x, band_hz=band, sos=sos,
-                       filter_rate_hz=fs_filter, decimation=q, full_rate=full,
+                       filter_rate_hz=fs_filter, decimation=q, full_rate=full_rate(drift_coef),
                        channel_skew_s=skew, fixture_mass_kg=float(fixture_mass_kg or 0.0),
                        dropped_cycles=dropped, steps=steps, name=name,
+                       metadata_frequency_hz=(float(frequency_hz) if frequency_hz is not None
+                                              and np.isfinite(frequency_hz) else None), qc=qc,
                        _trig=trig if shared else None,
                        _cycle_fit=(*cycle_fit, xf, ff, bounds) if shared else None,
                        _cycle_index=(bounds, (kept, labels)))
@@ -847,6 +907,59 @@ def _trend_v_full(coef, u, span):
     """Quadratic trend of a measured velocity channel at the full rate. [mm/s]"""
     c = coef[:3, 2]
     return c[0] + c[1] * u + c[2] * u * u
+
+
+def _envelope_sine_omega(tc, x, valid, omega, fs, bounds, amps, rel_span=0.004):
+    """Drive frequency from a sine under a free envelope over the whole driven part.
+
+    ``x ~ p(t) + sum_j e_j h_j(t) cos(w t - phi)``, ``h_j`` hat functions on nodes half a
+    cycle apart (the envelope), ``p`` a quadratic; ``w`` and ``phi`` by
+    `scipy.optimize.least_squares` (variable projection: the envelope and polynomial
+    coefficients solved inside; one phase for the whole drive), searched within
+    ``rel_span`` of the steady-window estimate. The driven part runs from a quarter cycle
+    before the first sample above 30 % of the plateau amplitude to a quarter after the last.
+    Returns None when it cannot improve on the steady fit.
+    """
+    from scipy.optimize import least_squares
+    ref = float(np.median(amps)) if len(amps) else 0.0
+    if ref <= 0:
+        return None
+    period = 2 * np.pi / omega
+    big = np.flatnonzero(valid & (np.abs(x) > 0.3 * ref))
+    if len(big) < 16:
+        return None
+    t0, t1 = tc[big[0]] - 0.25 * period, tc[big[-1]] + 0.25 * period
+    use = valid & (tc >= t0) & (tc <= t1)
+    t, y = tc[use], x[use]
+    nodes = np.arange(t0, t1 + 0.5 * period, 0.5 * period)
+    if len(nodes) < 3 or len(t) < 4 * len(nodes) + 3:
+        return None
+    # hat functions: np.interp of unit vectors, all at once
+    pos = np.clip((t - nodes[0]) / (0.5 * period), 0, len(nodes) - 1)
+    i = np.minimum(pos.astype(int), len(nodes) - 2)
+    w = pos - i
+    hats = np.zeros((len(t), len(nodes)))
+    hats[np.arange(len(t)), i] = 1 - w
+    hats[np.arange(len(t)), i + 1] = w
+    u = (t - t.mean()) / max(float(np.ptp(t)), 1e-12)
+    poly = np.column_stack([np.ones_like(u), u, u * u])
+
+    def resid(p):
+        design = np.hstack([poly, hats * np.cos(p[0] * t - p[1])[:, None]])
+        coef, *_ = np.linalg.lstsq(design, y, rcond=None)
+        return y - design @ coef
+
+    # starting phase from a plain sine fit at the steady-window frequency
+    c0, s0 = np.cos(omega * t), np.sin(omega * t)
+    ab = np.linalg.lstsq(np.column_stack([c0, s0, np.ones_like(t)]), y, rcond=None)[0]
+    p0 = np.array([omega, float(np.arctan2(ab[1], ab[0]))])
+    lo = [omega * (1 - rel_span), p0[1] - np.pi]
+    hi = [omega * (1 + rel_span), p0[1] + np.pi]
+    res = least_squares(resid, p0, bounds=(lo, hi), x_scale=[omega * 1e-3, 0.01],
+                        xtol=1e-12, ftol=1e-12)
+    if not res.success or not np.isfinite(res.x[0]):
+        return None
+    return float(res.x[0])
 
 
 def _refine_omega(t, x, valid, omega, iterations=2):
@@ -888,8 +1001,10 @@ def _select_cycles(xf, tc, omega, valid, fs, name, min_cycles, span=None, trig=N
     starts = starts.astype(int)
     starts = starts[(starts >= 0) & (starts < len(tc))]
     bounds = np.column_stack([starts[:-1], starts[1:]])
-    dropped = {"edge": 0, "invalid": 0, "transient": 0, "off_amplitude": 0}
+    dropped = {"edge": 0, "invalid": 0, "ramp_up": 0, "ramp_down": 0, "off_amplitude": 0}
+    edges = None
     if len(bounds) > 2:  # filter edges: never use the first and last cycle
+        edges = bounds[[0, -1]]
         bounds = bounds[1:-1]
         dropped["edge"] = 2
     if len(bounds):
@@ -903,19 +1018,62 @@ def _select_cycles(xf, tc, omega, valid, fs, name, min_cycles, span=None, trig=N
         raise InputError(f"{name}: no whole cycle free of gaps and filter edges; at least "
                          f"{min_cycles} are needed")
     amps = _cycle_amplitudes(xf, tc, omega, bounds, trig=trig)
-    late = amps[len(amps) // 2:]
-    ref = float(np.median(late))
-    spread = float(np.median(np.abs(late - ref)))
-    tol = max(0.005 * ref, 6 * 1.4826 * spread)
-    off = np.abs(amps - ref) > tol
-    n_lead = int(np.argmax(~off)) if (~off).any() else len(off)
-    keep = np.zeros(len(bounds), bool)
-    # the cycle right after a detected transient still carries the filter's settling
-    keep[n_lead + (1 if n_lead else 0):] = True
-    keep &= ~off
-    dropped["transient"] = n_lead + (1 if n_lead else 0)
-    dropped["off_amplitude"] = int(off[n_lead:].sum())
+    keep, n_up, n_down, n_off = steady_plateau(amps)
+    dropped["ramp_up"], dropped["ramp_down"], dropped["off_amplitude"] = n_up, n_down, n_off
+    if edges is not None and keep.any():
+        # an edge cycle off the plateau is a ramp (or rest) cycle: counted as such
+        ref = float(np.median(amps[keep]))
+        tol = max(0.002 * ref, 6 * 1.4826 * float(np.median(np.abs(amps[keep] - ref))))
+        e_amp = _cycle_amplitudes(xf, tc, omega, edges, trig=trig)
+        for j, key in ((0, "ramp_up"), (1, "ramp_down")):
+            if abs(e_amp[j] - ref) > tol:
+                dropped[key] += 1
+                dropped["edge"] -= 1
     return bounds[keep], amps[keep], dropped, phase
+
+
+def steady_plateau(amplitudes_mm, rel_tol=0.002):
+    """The steady cycles of a drive from its measured amplitude envelope.
+
+    Parameters
+    ----------
+    amplitudes_mm : array
+        First-harmonic displacement amplitude of each whole cycle, in time order. [mm]
+    rel_tol : float
+        Smallest relative departure from the plateau amplitude that marks a cycle unsteady. [-]
+
+    Returns
+    -------
+    keep : ndarray of bool
+        Cycles on the plateau.
+    ramp_up, ramp_down, off_amplitude : int
+        Cycles before the plateau (rest, start-up ramp), after it (ramp-down of a tapered
+        drive, a stop) and inside it but off its amplitude.
+
+    Notes
+    -----
+    The plateau amplitude is the median of the cycles within 5 % of the largest one (a
+    tapered drive's ramps lie below it whatever their share of the record); a cycle is off
+    the plateau when it departs from that by more than ``max(rel_tol ref, 6 robust sigma)`` of
+    the plateau's cycle-to-cycle scatter. The kept cycles run from the first to the last
+    plateau cycle. A cycle that only starts into a ramp (its amplitude within ``rel_tol``)
+    counts as steady: its first-harmonic K and C differ from the plateau's by less than that.
+    """
+    a = np.asarray(amplitudes_mm, float)
+    if len(a) == 0:
+        return np.zeros(0, bool), 0, 0, 0
+    top = a[a >= 0.95 * a.max()]
+    ref = float(np.median(top))
+    spread = float(np.median(np.abs(top - ref)))
+    tol = max(rel_tol * ref, 6 * 1.4826 * spread)
+    on = np.abs(a - ref) <= tol
+    if not on.any():
+        return on, len(a), 0, 0
+    first = int(np.argmax(on))
+    last = len(on) - 1 - int(np.argmax(on[::-1]))
+    keep = np.zeros(len(a), bool)
+    keep[first:last + 1] = on[first:last + 1]
+    return keep, first, len(a) - 1 - last, int((~on[first:last + 1]).sum())
 
 
 def _cycle_amplitudes(x, tc, omega, bounds, trig=None):
