@@ -239,7 +239,8 @@ def analyse_run(record, meta=None, config: AEConfig | None = None, *, gain_db=No
     config : AEConfig, optional
         Settings.
     gain_db : float, optional
-        Preamp gain, overriding the metadata. [dB]
+        Preamp gain, overriding the metadata; when neither gives one the run is analysed
+        at the recorded volts (0 dB) with a ``calibration_missing`` QC warning. [dB]
     drilling_window_s : tuple of float, optional
         Start and end of drilling from the run start, for the event rate; default
         ``meta["drilling_window_s"]`` or the span of the records. [s]
@@ -251,7 +252,7 @@ def analyse_run(record, meta=None, config: AEConfig | None = None, *, gain_db=No
     Raises
     ------
     InputError
-        Unusable input (see `acoustic.stack.stack_stream`), no preamp gain.
+        Unusable input (see `acoustic.stack.stack_stream`), a non-finite gain.
     """
     cfg = config or AEConfig()
     if meta is None:
@@ -259,12 +260,17 @@ def analyse_run(record, meta=None, config: AEConfig | None = None, *, gain_db=No
     source = getattr(record, "source", "<stream>")
     run = str(meta.get("run") or getattr(record, "name", None) or "run")
     gain = meta.get("gain_db") if gain_db is None else gain_db
-    if gain is None:
-        raise InputError(f"{source}: gain_db: the preamp gain is not in the metadata; pass "
-                         "gain_db (the lab's preamps: 20 dB)")
+    gain_known = gain is not None
+    if not gain_known:
+        gain = 0.0
     gain_factor(gain)
     stack = stack_stream(record, meta, source=source)
     qc: list[QCFlag] = list(stack.qc)
+    if not gain_known:
+        qc.append(QCFlag("calibration_missing", "warning",
+                         "no preamp gain in the metadata or options: amplitudes (dB_AE), "
+                         "energies and thresholds are at the recorded volts (0 dB); pass "
+                         "gain_db (CLI --gain-db) to refer them to the sensor", "gain_db"))
     fs = stack.sampling_rate_hz
     noise_win, edge = _pretrigger(meta, stack, cfg)
     search = (edge, stack.n_samples - edge)
@@ -401,7 +407,8 @@ def analyse_run(record, meta=None, config: AEConfig | None = None, *, gain_db=No
         "b_value": bv.b if bv else None, "b_value_error": bv.b_error if bv else None,
         "b_value_n": bv.n if bv else 0, "b_value_mc_dB": (mc * 20.0 if np.isfinite(mc)
                                                          else None),
-        "gain_db": float(gain), "time_source": stack.time_source,
+        "gain_db": float(gain) if gain_known else None, "gain_applied_db": float(gain),
+        "time_source": stack.time_source,
         "qc_codes": sorted({f.code for f in qc}),
     }
     return AERunResult(run, hits, events, summary, qc, cfg, pd.DataFrame(noise_rows), sliding)

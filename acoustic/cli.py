@@ -7,6 +7,7 @@ and folders with `labdata.campaign.load_campaign` (AE records only).
 from __future__ import annotations
 
 import argparse
+import math
 from pathlib import Path
 
 from labdata import jsonio
@@ -36,7 +37,8 @@ JSON output (--json; keys sorted, NaN as null):
                            event_rate_live_per_s, capped, capped_channels,
                            mean_energy_V2s, median_energy_V2s, energy_events,
                            b_value, b_value_error, b_value_n, b_value_mc_dB,
-                           gain_db, time_source, qc_codes
+                           gain_db (null when unknown), gain_applied_db,
+                           time_source, qc_codes
     qc                     list of {code, severity, message, channel, value}
     config                 the analysis settings
     hits                   (--hits only) one object per hit: channel, record,
@@ -69,7 +71,7 @@ def _records(path):
     return [rec], []
 
 
-def analyse_paths(paths, config: AEConfig | None = None, hits=False) -> dict:
+def analyse_paths(paths, config: AEConfig | None = None, hits=False, gain_db=None) -> dict:
     """Analyse every AE record in ``paths`` (files or folders).
 
     Parameters
@@ -80,6 +82,9 @@ def analyse_paths(paths, config: AEConfig | None = None, hits=False) -> dict:
         Analysis settings.
     hits : bool
         Include the per-hit tables.
+    gain_db : float, optional
+        Preamp gain for every run, overriding the side-cars; without it (and without a
+        side-car gain) a run is analysed at the recorded volts with a QC warning. [dB]
 
     Returns
     -------
@@ -92,7 +97,7 @@ def analyse_paths(paths, config: AEConfig | None = None, hits=False) -> dict:
         recs, f = _records(path)
         fails += f
         for rec in recs:
-            res = analyse_run(rec, config=config)
+            res = analyse_run(rec, config=config, gain_db=gain_db)
             results.append(res)
             d = res.to_dict(hits=hits)
             d["source"] = rec.source
@@ -109,7 +114,9 @@ def _handler(args) -> int:
     cfg = AEConfig(band_hz=(args.band[0], args.band[1]), threshold_sigma=args.threshold_sigma,
                    min_channels=args.min_channels,
                    coincidence_window_s=args.coincidence_window_us * 1e-6)
-    out = analyse_paths(args.paths, cfg, hits=args.hits)
+    if args.gain_db is not None and not math.isfinite(args.gain_db):
+        raise InputError(f"--gain-db: expected a finite gain in dB, got {args.gain_db!r}")
+    out = analyse_paths(args.paths, cfg, hits=args.hits, gain_db=args.gain_db)
     out.pop("results")
     if args.json:
         print(jsonio.dumps(out))
@@ -152,4 +159,7 @@ def register(subparsers) -> None:
                    help="sensors an event needs (2)")
     p.add_argument("--coincidence-window-us", type=float, default=60.0,
                    help="coincidence window after the first arrival [us] (60)")
+    p.add_argument("--gain-db", type=float, default=None, metavar="DB",
+                   help="preamp gain [dB] for every run, overriding the side-car; without "
+                        "one the run is analysed at the recorded volts (QC warning)")
     p.set_defaults(func=_handler)

@@ -47,7 +47,7 @@ from ..errors import FormatError, InputError
 from ..jsonio import to_jsonable
 from .assemble import LOADER_VERSION, RECORD_TYPES, sha256_hex
 
-__all__ = ["read_ae", "write_ae", "adc_counts", "detect_adc_step", "detect_waveform_format",
+__all__ = ["read_ae", "write_ae", "calibration_flags", "OPTIONAL_CALIBRATION", "adc_counts", "detect_adc_step", "detect_waveform_format",
            "sidecar_path", "REFUSED_FORMATS", "SIDECAR_TYPES"]
 
 REFUSED_FORMATS = frozenset({"PICKLE"})
@@ -456,7 +456,36 @@ def read_ae(path, format: str | None = None, sidecar=None, qc: bool = True):
     if qc:
         from ..qc import check
         rec.qc.extend(check(rec))
+        rec.qc.extend(calibration_flags(meta))
     return rec
+
+
+# Optional calibration values of an AE run: missing, the run is analysed without them.
+OPTIONAL_CALIBRATION = {
+    "gain_db": ("warning", "no preamplifier gain in the metadata: amplitudes and energies are "
+               "analysed at the recorded volts (0 dB assumed); set it with --gain-db"),
+    "trigger_v": ("info", "no DAQ trigger level in the metadata: the b-value's completeness "
+                 "magnitude comes from the detection threshold alone"),
+}
+
+
+def calibration_flags(meta) -> list:
+    """QC warnings (``calibration_missing``) for each optional calibration value absent.
+
+    Parameters
+    ----------
+    meta : dict
+        Side-car metadata of an AE run.
+
+    Returns
+    -------
+    list of QCFlag
+        One ``calibration_missing`` flag (severity as `OPTIONAL_CALIBRATION` says) per
+        key that is absent or null; the key is the flag's ``channel``.
+    """
+    from ..records import QCFlag
+    return [QCFlag("calibration_missing", sev, msg, key)
+            for key, (sev, msg) in OPTIONAL_CALIBRATION.items() if meta.get(key) is None]
 
 
 def _record_length(st) -> int:

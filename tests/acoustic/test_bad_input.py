@@ -94,11 +94,23 @@ def test_band_mismatch_is_flagged():
     assert not any(f.code == "band_mismatch" for f in good.qc)
 
 
-def test_missing_gain_and_short_pretrigger_are_refused(small):
+def test_missing_gain_is_analysed_at_the_recorded_volts_with_a_warning(small):
     rec = _copy(small[0])
-    del rec.meta["gain_db"]
-    with pytest.raises(InputError, match="gain_db: the preamp gain is not in the metadata"):
-        analyse_run(rec)
+    gain = rec.meta.pop("gain_db")
+    res = analyse_run(rec)
+    flag = [f for f in res.qc if f.code == "calibration_missing"]
+    assert flag and flag[0].severity == "warning" and flag[0].channel == "gain_db"
+    assert res.summary["gain_db"] is None and res.summary["gain_applied_db"] == 0.0
+    ref = analyse_run(_copy(small[0]))
+    assert ref.summary["gain_db"] == gain and ref.summary["hits"] == res.summary["hits"]
+    # same hits, amplitudes referred to the recorded volts: + gain dB
+    d = res.hits["amplitude_dB"].to_numpy() - ref.hits["amplitude_dB"].to_numpy()
+    np.testing.assert_allclose(d, gain, atol=1e-9)
+    # gain_db= sets it for a record without one
+    assert analyse_run(rec, gain_db=gain).summary["gain_db"] == gain
+
+
+def test_short_pretrigger_is_refused(small):
     rec = _copy(small[0])
     rec.meta["pretrigger_samples"] = 1200
     with pytest.raises(InputError, match="pretrigger_samples: 1200"):
