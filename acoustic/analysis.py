@@ -8,7 +8,9 @@ provenance, so a number can be traced to how it was made.
 
 Pipeline (each step documented in its module):
 
-1. `acoustic.stack.stack_stream` -- validation, exact run-relative times;
+1. `acoustic.stack.stack_records` -- validation, exact run-relative times; records of
+   different lengths (Vallen-style triggered hits) are grouped by length and every later
+   step runs group by group on exactly their samples;
 2. `acoustic.conditioning` -- linear detrend, zero-phase Butterworth band-pass
    in two bands (detection: the thesis's 50-300 kHz; measurement: 20 kHz-1 MHz,
    wide enough not to bias amplitude and energy of 50-300 kHz bursts, narrow
@@ -44,7 +46,7 @@ from .events import associate, event_rate, sliding_event_rate
 from .features import REFERENCE_V, hit_features
 from .hits import threshold_hits
 from .kernels import flat_top_rows
-from .stack import stack_stream
+from .stack import stack_records
 
 __all__ = ["AEConfig", "AERunResult", "analyse_run", "clipped_records", "summary_table",
            "DEFAULT_MAX_RECORDS_PER_CHANNEL"]
@@ -210,18 +212,50 @@ def clipped_records(raw, full_scale_v=None, run_length=3):
     return out
 
 
-def _pretrigger(meta, stack, cfg):
+def _pretrigger(meta, fs, shortest, cfg, qc):
+    """Noise window ``(i0, i1)`` of the pre-trigger samples (None: whole record), edge.
+
+    Too few pre-trigger samples for a noise floor (after the filter edge and the guard)
+    is not an error: the whole record's block median is used, with a QC warning.
+    """
     pts = meta.get("pretrigger_samples")
-    edge = edge_samples(min(cfg.band_hz[0], cfg.measure_band_hz[0]), stack.sampling_rate_hz)
+    if pts is None and meta.get("pretrigger_s") is not None:
+        pts = int(round(float(meta["pretrigger_s"]) * fs))
+    edge = edge_samples(min(cfg.band_hz[0], cfg.measure_band_hz[0]), fs)
     if meta.get("continuous") or pts is None:
         return None, edge
-    guard = int(round(cfg.noise_guard_s * stack.sampling_rate_hz))
-    i1 = int(pts) - guard
+    guard = int(round(cfg.noise_guard_s * fs))
+    i1 = min(int(pts), int(shortest)) - guard
     if i1 - edge < 256:
-        raise InputError(f"pretrigger_samples: {pts} pre-trigger samples leave {i1 - edge} "
-                         f"for the noise floor after the {edge}-sample filter edge and the "
-                         f"{guard}-sample guard; need at least 256")
+        qc.append(QCFlag("short_pretrigger", "warning",
+                         f"pretrigger_samples: {pts} pre-trigger samples leave {i1 - edge} for "
+                         f"the noise floor after the {edge}-sample filter edge and the "
+                         f"{guard}-sample guard (256 needed); the noise floor is the median "
+                         "over 256-sample blocks of the whole record instead",
+                         "pretrigger_samples", float(pts)))
+        return None, edge
     return (edge, i1), edge
+
+
+def _group_hits(groups, cond, thr, sig_m, dead, search_of, cfg, fs):
+    """Threshold hits and their features, group by group; ``row`` = stream position."""
+    parts = []
+    for (rows, st), (det, mea) in zip(groups, cond):
+        search = search_of(st.n_samples)
+        skip = dead[rows]
+        if search[1] - search[0] < 8:
+            # too short to search past its filter edges: no hits (kept for the columns)
+            search, skip = (0, st.n_samples), np.ones(len(rows), bool)
+        safe_thr = np.where(np.isfinite(thr[rows]), thr[rows], 1.0)
+        h = threshold_hits(det, safe_thr, fs, hdt_s=cfg.hdt_s, pdt_s=cfg.pdt_s,
+                           hlt_s=cfg.hlt_s, search=search, split=cfg.split, dead=skip)
+        h = hit_features(h, det, mea, fs, st.start_ns, sig_m[rows], hdt_s=cfg.hdt_s,
+                         pdt_s=cfg.pdt_s, pick_window_s=cfg.pick_window_s, search=search,
+                         pick_on=cfg.pick_on, switch_ratio=cfg.pick_switch_ratio)
+        h["row"] = rows[h["row"].to_numpy().astype(np.int64)]
+        parts.append(h)
+    out = pd.concat(parts, ignore_index=True) if len(parts) > 1 else parts[0]
+    return out.sort_values(["row", "start"], kind="stable").reset_index(drop=True)
 
 
 def analyse_run(record, meta=None, config: AEConfig | None = None, *, gain_db=None,
@@ -252,7 +286,7 @@ def analyse_run(record, meta=None, config: AEConfig | None = None, *, gain_db=No
     Raises
     ------
     InputError
-        Unusable input (see `acoustic.stack.stack_stream`), a non-finite gain.
+        Unusable input (see `acoustic.stack.stack_records`), a non-finite gain.
     """
     cfg = config or AEConfig()
     if meta is None:
@@ -264,28 +298,47 @@ def analyse_run(record, meta=None, config: AEConfig | None = None, *, gain_db=No
     if not gain_known:
         gain = 0.0
     gain_factor(gain)
-    stack = stack_stream(record, meta, source=source)
-    qc: list[QCFlag] = list(stack.qc)
+    recs = stack_records(record, meta, source=source)
+    qc: list[QCFlag] = list(recs.qc)
     if not gain_known:
         qc.append(QCFlag("calibration_missing", "warning",
                          "no preamp gain in the metadata or options: amplitudes (dB_AE), "
                          "energies and thresholds are at the recorded volts (0 dB); pass "
                          "gain_db (CLI --gain-db) to refer them to the sensor", "gain_db"))
-    fs = stack.sampling_rate_hz
-    noise_win, edge = _pretrigger(meta, stack, cfg)
-    search = (edge, stack.n_samples - edge)
-    flat = stack.with_data(detrend_linear(stack.data))
-    det = condition_stack(flat, gain, cfg.band_hz, cfg.corners, detrend=False)
-    mea = condition_stack(flat, gain, cfg.measure_band_hz, cfg.corners, detrend=False)
-    n_det = noise_floor(det.data, noise_win)
-    n_mea = noise_floor(mea.data, noise_win)
+    fs = recs.sampling_rate_hz
+    noise_win, edge = _pretrigger(meta, fs, int(recs.npts.min()), cfg, qc)
+
+    def search_of(m):
+        return (edge, m - edge)
+
+    n_rec = recs.n_records
+    n_det, n_mea = np.zeros(n_rec), np.zeros(n_rec)
+    clip = np.zeros(n_rec, bool)
+    full_scale = meta.get("full_scale_v") or cfg.full_scale_v
+    cond = []
+    # The spectrum check needs no more than a few dozen records spread over the run.
     dead_ch = {f.channel for f in qc if f.code == "dead_channel"}
-    dead = np.isin(stack.ids, list(dead_ch))
+    dead = np.isin(recs.ids, list(dead_ch))
+    live = np.flatnonzero(~dead)[::max(1, int(np.sum(~dead)) // 48)]
+    frac = np.full(n_rec, np.nan)
+    for rows, st in recs.groups:
+        flat = st.with_data(detrend_linear(st.data))
+        det = condition_stack(flat, gain, cfg.band_hz, cfg.corners, detrend=False).data
+        mea = condition_stack(flat, gain, cfg.measure_band_hz, cfg.corners, detrend=False).data
+        win = noise_win if noise_win is not None or st.n_samples >= 256 else (0, st.n_samples)
+        n_det[rows] = noise_floor(det, win, block=min(256, st.n_samples))
+        n_mea[rows] = noise_floor(mea, win, block=min(256, st.n_samples))
+        clip[rows] = clipped_records(st.data, full_scale)
+        pick = np.flatnonzero(np.isin(rows, live))
+        if pick.size:
+            frac[rows[pick]] = band_energy_fraction(flat.data[pick], fs, cfg.band_hz)
+        cond.append((det, mea))
+        del flat
     noise_rows = []
-    thr = np.zeros(stack.n_records)
-    sig_m = np.zeros(stack.n_records)
-    for ch in stack.channels:
-        sel = stack.ids == ch
+    thr = np.zeros(n_rec)
+    sig_m = np.zeros(n_rec)
+    for ch in recs.channels:
+        sel = recs.ids == ch
         nd, nm = float(np.median(n_det[sel])), float(np.median(n_mea[sel]))
         t = max(cfg.threshold_sigma * nd, cfg.threshold_min_v)
         thr[sel] = t if t > 0 else np.inf
@@ -302,35 +355,29 @@ def analyse_run(record, meta=None, config: AEConfig | None = None, *, gain_db=No
                              "burst's coda or interference; the channel median sets the "
                              "threshold", ch, noisy))
     thr[dead] = np.inf
-    clip = clipped_records(stack.data, meta.get("full_scale_v") or cfg.full_scale_v)
-    for ch in stack.channels:
-        nclip = int(np.sum(clip & (stack.ids == ch)))
+    for ch in recs.channels:
+        nclip = int(np.sum(clip & (recs.ids == ch)))
         if nclip:
             qc.append(QCFlag("clipping", "warning",
                              f"{nclip} records on {ch} reach the ADC rail; their hits' "
                              "amplitude and energy are lower bounds and are left out of the "
                              "energy means", ch, nclip))
-    safe_thr = np.where(np.isfinite(thr), thr, 1.0)
-    hits = threshold_hits(det.data, safe_thr, fs, hdt_s=cfg.hdt_s, pdt_s=cfg.pdt_s,
-                          hlt_s=cfg.hlt_s, search=search, split=cfg.split, dead=dead)
-    hits = hit_features(hits, det.data, mea.data, fs, stack.start_ns, sig_m, hdt_s=cfg.hdt_s,
-                        pdt_s=cfg.pdt_s, pick_window_s=cfg.pick_window_s, search=search,
-                        pick_on=cfg.pick_on, switch_ratio=cfg.pick_switch_ratio)
-    hits.insert(1, "channel", stack.ids[hits["row"].to_numpy()] if len(hits) else
-                pd.Series([], dtype=str))
-    hits.insert(2, "record", stack.hit_index[hits["row"].to_numpy()] if len(hits) else
+    hits = _group_hits(recs.groups, cond, thr, sig_m, dead, search_of, cfg, fs)
+    del cond
+    rows_h = hits["row"].to_numpy().astype(np.int64)
+    hits.insert(1, "channel", recs.ids[rows_h] if len(hits) else pd.Series([], dtype=str))
+    hits.insert(2, "record", recs.hit_index[rows_h] if len(hits) else
                 pd.Series([], dtype=np.int64))
-    hits["threshold_V"] = thr[hits["row"].to_numpy()] if len(hits) else np.zeros(0)
-    hits["clipped"] = clip[hits["row"].to_numpy()] if len(hits) else np.zeros(0, bool)
+    hits["threshold_V"] = thr[rows_h] if len(hits) else np.zeros(0)
+    hits["clipped"] = clip[rows_h] if len(hits) else np.zeros(0, bool)
+    hits["record_samples"] = recs.npts[rows_h] if len(hits) else np.zeros(0, np.int64)
     # Sample indices say so in their names in the published table.
     hits = hits.rename(columns={c: f"{c}_sample" for c in ("start", "end", "peak")} |
                        {"window_start": "window_start_sample",
                         "window_end": "window_end_sample"})
     hits = hits.sort_values("arrival_ns", kind="stable").reset_index(drop=True)
 
-    # The spectrum check needs no more than a few dozen records spread over the run.
-    live = np.flatnonzero(~dead)[::max(1, int(np.sum(~dead)) // 48)]
-    frac = band_energy_fraction(flat.data[live], fs, cfg.band_hz) if live.size else []
+    frac = frac[np.isfinite(frac)]
     if len(frac) and np.nanpercentile(frac, 90) < 0.5:
         qc.append(QCFlag("band_mismatch", "warning",
                          f"only {np.nanmedian(frac):.0%} (median) of the records' energy above "
@@ -342,12 +389,13 @@ def analyse_run(record, meta=None, config: AEConfig | None = None, *, gain_db=No
     # whose onset lies in the unsearched edge: it has no arrival time, so it joins no event.
     hdt_n = int(round(cfg.hdt_s * fs))
     st_s = hits["start_sample"].to_numpy() if len(hits) else np.zeros(0, int)
-    hits["onset_unknown"] = st_s < search[0] + hdt_n
+    hi_s = hits["record_samples"].to_numpy() - edge if len(hits) else np.zeros(0, int)
+    hits["onset_unknown"] = st_s < edge + hdt_n
     # A hit this close to the searched part's ends may have partners outside it: its
     # event can lack channels or name the wrong first arrival (continuous: no edges).
     w_n = int(round(cfg.coincidence_window_s * fs))
     on = hits["onset_sample"].to_numpy() if len(hits) else np.zeros(0, int)
-    hits["near_edge"] = ((on - search[0] < w_n) | (search[1] - on < w_n)) if len(hits) else \
+    hits["near_edge"] = ((on - edge < w_n) | (hi_s - on < w_n)) if len(hits) else \
         np.zeros(0, bool)
     known = hits[~hits["onset_unknown"]].copy()
     events = associate(known, cfg.coincidence_window_s, cfg.min_channels)
@@ -360,10 +408,9 @@ def analyse_run(record, meta=None, config: AEConfig | None = None, *, gain_db=No
         events["incomplete"] = pd.Series([], dtype=bool)
     window = drilling_window_s or meta.get("drilling_window_s")
     if window is None:
-        window = (float(stack.start_ns.min()) * 1e-9,
-                  float(stack.start_ns.max() + stack.n_samples * stack.sample_ns) * 1e-9)
+        window = (float(recs.start_ns.min()) * 1e-9, float(recs.end_ns.max()) * 1e-9)
     window = (float(window[0]), float(window[1]))
-    per_channel = pd.Series(stack.ids).value_counts()
+    per_channel = pd.Series(recs.ids).value_counts()
     cap = int(meta.get("max_records_per_channel") or cfg.max_records_per_channel)
     capped_ch = sorted(ch for ch, c in per_channel.items() if c >= cap)
     if capped_ch and not meta.get("continuous"):
@@ -373,8 +420,7 @@ def analyse_run(record, meta=None, config: AEConfig | None = None, *, gain_db=No
                          "(censored)", value=cap))
     capped = bool(capped_ch) and not meta.get("continuous")
     rate = event_rate(events, window, capped=capped,
-                      last_record_end_s=float(stack.start_ns.max() + stack.n_samples *
-                                              stack.sample_ns) * 1e-9)
+                      last_record_end_s=float(recs.end_ns.max()) * 1e-9)
     sliding = sliding_event_rate(events, window, cfg.sliding_window_s, cfg.sliding_step_s)
     ok_ev = events[~events["clipped"]] if len(events) else events
     e = ok_ev["energy_V2s"].to_numpy() if len(ok_ev) else np.zeros(0)
@@ -393,7 +439,9 @@ def analyse_run(record, meta=None, config: AEConfig | None = None, *, gain_db=No
         bv = None
     summary = {
         "run": run, "source": source,
-        "records": int(stack.n_records),
+        "records": int(recs.n_records),
+        "record_samples_min": int(recs.npts.min()), "record_samples_max": int(recs.npts.max()),
+        "variable_length": bool(recs.variable_length),
         "records_per_channel": {str(k): int(v) for k, v in per_channel.items()},
         "hits": int(len(hits)), "events": int(len(events)),
         "drilling_window_s": list(window),
@@ -408,7 +456,7 @@ def analyse_run(record, meta=None, config: AEConfig | None = None, *, gain_db=No
         "b_value_n": bv.n if bv else 0, "b_value_mc_dB": (mc * 20.0 if np.isfinite(mc)
                                                          else None),
         "gain_db": float(gain) if gain_known else None, "gain_applied_db": float(gain),
-        "time_source": stack.time_source,
+        "time_source": recs.time_source,
         "qc_codes": sorted({f.code for f in qc}),
     }
     return AERunResult(run, hits, events, summary, qc, cfg, pd.DataFrame(noise_rows), sliding)

@@ -64,6 +64,10 @@ SAMPLE_NS = 100                      # 1 / 10 MHz, exact in integer ns
 RECORD_SAMPLES = 16384
 PRETRIGGER_SAMPLES = 4096
 REARM_SAMPLES = 1000                 # DAQ dead time after a record [samples]
+# Variable-length records (Vallen style): the record ends this long after the last
+# trigger-level sample of its channel, within [MIN_RECORD_SAMPLES, RECORD_SAMPLES].
+HIT_TAIL_SAMPLES = 2000              # the 200 us HDT [samples]
+MIN_RECORD_SAMPLES = PRETRIGGER_SAMPLES + 2048
 GAIN_DB = 20.0
 TRIGGER_V = 0.05                     # after the preamp
 MAX_RECORDS_PER_CHANNEL = 250
@@ -424,7 +428,7 @@ def _daq_records(trig_ns, duration_ns, cap):
 def record_triggered(src: SourceProcess, rng, *, run="run", noise_rms_v=DEFAULT_NOISE_RMS_V,
                      gain_db=GAIN_DB, trigger_v=TRIGGER_V, trigger="nearest",
                      max_records=MAX_RECORDS_PER_CHANNEL, wave_speed_m_s=WAVE_SPEED_M_S,
-                     run_start=RUN_EPOCH, effects=frozenset()):
+                     run_start=RUN_EPOCH, effects=frozenset(), variable_length=False):
     """Write a source process as the lab DAQ's triggered records.
 
     Parameters
@@ -452,6 +456,11 @@ def record_triggered(src: SourceProcess, rng, *, run="run", noise_rms_v=DEFAULT_
         Absolute time of the run start (ns resolution is kept).
     effects : frozenset of str
         Names from `EFFECTS`.
+    variable_length : bool
+        Records as Vallen-style systems store them: each record ends `HIT_TAIL_SAMPLES`
+        after the last sample where the noise-free signal of its channel reaches the
+        trigger level (at least `MIN_RECORD_SAMPLES`, at most `RECORD_SAMPLES`), so the
+        lengths differ from record to record and channel to channel.
 
     Returns
     -------
@@ -478,10 +487,19 @@ def record_triggered(src: SourceProcess, rng, *, run="run", noise_rms_v=DEFAULT_
                   for i, c in enumerate(CHANNELS)}
     plan = sorted((s, i) for i, c in enumerate(CHANNELS) for s in starts[c])
     traces, rec_ns, hit_of = [], [], {}
+    lengths = {c: [] for c in CHANNELS}
     # float32 noise is drawn twice as fast and the records are stored as float32 anyway.
     noise = rng.standard_normal((len(plan), RECORD_SAMPLES), dtype=np.float32)
     for j, (s, ch) in enumerate(plan):
         x = noise[j].astype(np.float64) * noise_rms_v
+        if variable_length:
+            clean = np.zeros(RECORD_SAMPLES)
+            _render(clean, s, src, arr_ns, amp, ch, gain, resonance, rig=False)
+            loud = np.flatnonzero(np.abs(clean) >= trigger_v)
+            last = int(loud[-1]) if loud.size else PRETRIGGER_SAMPLES
+            m = int(np.clip(last + HIT_TAIL_SAMPLES, MIN_RECORD_SAMPLES, RECORD_SAMPLES))
+            x = x[:m]
+        lengths[CHANNELS[ch]].append(int(x.size))
         _render(x, s, src, arr_ns, amp, ch, gain, resonance)
         if "ae_dead_channel" in effects and CHANNELS[ch] == "S4":
             x[:] = 0.0
@@ -503,21 +521,21 @@ def record_triggered(src: SourceProcess, rng, *, run="run", noise_rms_v=DEFAULT_
     rec = AEHits(Stream(traces), meta=meta, source=f"<virtual lab {run}>",
                  provenance={"format": "virtuallab"})
     truth = _truth(src, arr_ns, amp, gain, noise_rms_v, resonance, starts, max_records,
-                   trigger_v, wave_speed_m_s)
+                   trigger_v, wave_speed_m_s, lengths)
     return rec, truth
 
 
 def _truth(src, arr_ns, amp, gain, noise_rms_v, resonance, starts, max_records, trigger_v,
-           wave_speed_m_s):
+           wave_speed_m_s, lengths=None):
     """Ground truth: sources, per-sensor arrivals inside the records, run summary."""
     energy, peak, snr = _burst_truth(src, arr_ns, amp, gain, noise_rms_v, resonance)
     blen_ns = _burst_length_s(src.rise_s, src.decay_s) * 1e9
     rows = {k: [] for k in ("burst", "channel", "record_start_ns", "arrival_ns", "peak_v",
                             "energy_v2s", "snr_db", "complete", "follower")}
-    rec_len = RECORD_SAMPLES * SAMPLE_NS
     triggered = np.zeros(src.n_bursts, bool)
     for i, c in enumerate(CHANNELS):
-        for s in starts[c]:
+        for j, s in enumerate(starts[c]):
+            rec_len = (lengths[c][j] if lengths else RECORD_SAMPLES) * SAMPLE_NS
             inside = np.flatnonzero((arr_ns[:, i] >= s) & (arr_ns[:, i] < s + rec_len))
             for k in inside:
                 rows["burst"].append(int(k))
@@ -624,7 +642,8 @@ def record_continuous(src: SourceProcess, rng, *, start_s=0.0, duration_s=None, 
 
 def simulate_ae_run(rng, duration_s=5.0, *, run="run", event_rate_per_s=20.0, b_value=1.2,
                     noise_rms_v=DEFAULT_NOISE_RMS_V, trigger="nearest",
-                    max_records=MAX_RECORDS_PER_CHANNEL, effects=frozenset(), **source_kw):
+                    max_records=MAX_RECORDS_PER_CHANNEL, effects=frozenset(),
+                    variable_length=False, **source_kw):
     """Draw a run's sources and record them as the lab's triggered records.
 
     Parameters
@@ -647,8 +666,11 @@ def simulate_ae_run(rng, duration_s=5.0, *, run="run", event_rate_per_s=20.0, b_
         DAQ cap of records per channel. [-]
     effects : frozenset of str
         Names from `EFFECTS`.
+    variable_length : bool
+        Vallen-style records whose length follows the hit (see `record_triggered`).
     **source_kw
-        Passed to `draw_source_process`.
+        Passed to `draw_source_process` (``electrical_rate_per_s`` switches on the
+        electrical transients).
 
     Returns
     -------
@@ -658,7 +680,8 @@ def simulate_ae_run(rng, duration_s=5.0, *, run="run", event_rate_per_s=20.0, b_
     src = draw_source_process(rng, duration_s, event_rate_per_s=event_rate_per_s,
                               b_value=b_value, **source_kw)
     return record_triggered(src, rng, run=run, noise_rms_v=noise_rms_v, trigger=trigger,
-                            max_records=max_records, effects=effects)
+                            max_records=max_records, effects=effects,
+                            variable_length=variable_length)
 
 
 def simulate_ae_continuous(rng, duration_s=0.05, *, run="run", event_rate_per_s=200.0,

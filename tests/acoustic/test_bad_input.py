@@ -110,11 +110,17 @@ def test_missing_gain_is_analysed_at_the_recorded_volts_with_a_warning(small):
     assert analyse_run(rec, gain_db=gain).summary["gain_db"] == gain
 
 
-def test_short_pretrigger_is_refused(small):
+def test_short_pretrigger_is_a_warning_and_the_whole_record_gives_the_noise(small):
     rec = _copy(small[0])
     rec.meta["pretrigger_samples"] = 1200
-    with pytest.raises(InputError, match="pretrigger_samples: 1200"):
-        analyse_run(rec)
+    res = analyse_run(rec)
+    flag = [f for f in res.qc if f.code == "short_pretrigger"]
+    assert flag and flag[0].severity == "warning" and "pretrigger_samples: 1200" in \
+        flag[0].message
+    ref = analyse_run(_copy(small[0]))
+    # the block median of whole records (bursts in a minority of blocks) is the
+    # pre-trigger noise within 10 %
+    np.testing.assert_allclose(res.noise["noise_rms_V"], ref.noise["noise_rms_V"], rtol=0.1)
 
 
 def test_sidecar_times_must_match_the_stream(small):
