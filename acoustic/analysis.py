@@ -46,7 +46,7 @@ from .events import associate, event_rate, sliding_event_rate
 from .features import REFERENCE_V, hit_features
 from .hits import threshold_hits
 from .kernels import flat_top_rows
-from .stack import stack_records
+from .stack import stack_records, utc_iso
 
 __all__ = ["AEConfig", "AERunResult", "analyse_run", "clipped_records", "summary_table",
            "DEFAULT_MAX_RECORDS_PER_CHANNEL"]
@@ -135,13 +135,16 @@ class AERunResult:
         One row per hit: ``row`` (trace in the stream), ``channel``, ``record`` (DAQ
         record), ``start_sample``, ``end_sample``, ``peak_sample``, ``onset_sample``,
         ``window_start_sample``, ``window_end_sample`` (indices in the record), the
-        features of `acoustic.features` (``arrival_ns`` ... ``peak_frequency_Hz``),
+        features of `acoustic.features` (``arrival_ns`` ... ``peak_frequency_Hz``;
+        ``arrival_ns``/``arrival_s`` from the run start, ``arrival_abs_ns`` [ns since 1970]
+        and ``arrival_utc`` (ISO 8601, ns) absolute), ``record_samples``,
         ``threshold_V``, and the flags ``split``, ``truncated`` (runs into the end of the
         searched samples), ``onset_unknown`` (already above threshold where the search
         starts: the coda of an earlier burst; joins no event), ``clipped``, ``near_edge``,
         ``retrigger``, ``event`` (-1: none).
     events : pandas.DataFrame
-        One row per event (coincident hits).
+        One row per event (coincident hits), with ``first_arrival_abs_ns`` and
+        ``first_arrival_utc`` beside the run-relative times.
     summary : dict
         Per-run figures (JSON-ready; keys carry units).
     qc : list of QCFlag
@@ -397,8 +400,17 @@ def analyse_run(record, meta=None, config: AEConfig | None = None, *, gain_db=No
     on = hits["onset_sample"].to_numpy() if len(hits) else np.zeros(0, int)
     hits["near_edge"] = ((on - edge < w_n) | (hi_s - on < w_n)) if len(hits) else \
         np.zeros(0, bool)
+    abs_ns = hits["arrival_ns"].to_numpy().astype(np.int64) + recs.run_start_ns
+    hits.insert(hits.columns.get_loc("arrival_s") + 1, "arrival_abs_ns", abs_ns)
+    hits.insert(hits.columns.get_loc("arrival_abs_ns") + 1, "arrival_utc", utc_iso(abs_ns)
+                if len(hits) else pd.Series([], dtype=str))
     known = hits[~hits["onset_unknown"]].copy()
     events = associate(known, cfg.coincidence_window_s, cfg.min_channels)
+    ev_abs = events["first_arrival_ns"].to_numpy().astype(np.int64) + recs.run_start_ns
+    events.insert(events.columns.get_loc("first_arrival_s") + 1, "first_arrival_abs_ns",
+                  ev_abs)
+    events.insert(events.columns.get_loc("first_arrival_abs_ns") + 1, "first_arrival_utc",
+                  utc_iso(ev_abs) if len(events) else pd.Series([], dtype=str))
     hits["event"] = known["event"].reindex(hits.index).fillna(-1).astype(np.int64)
     hits["retrigger"] = known["retrigger"].reindex(hits.index).fillna(False).astype(bool)
     if len(events):
@@ -437,6 +449,7 @@ def analyse_run(record, meta=None, config: AEConfig | None = None, *, gain_db=No
         bv = aki_utsu_bvalue(mags, mc, cfg.magnitude_bin) if np.isfinite(mc) else None
     except InputError:
         bv = None
+    origin = "the side-car run_start_ns" if meta.get("run_start_ns") else "the first record start"
     summary = {
         "run": run, "source": source,
         "records": int(recs.n_records),
@@ -457,6 +470,11 @@ def analyse_run(record, meta=None, config: AEConfig | None = None, *, gain_db=No
                                                          else None),
         "gain_db": float(gain) if gain_known else None, "gain_applied_db": float(gain),
         "time_source": recs.time_source,
+        "time_origin_ns": int(recs.run_start_ns), "time_origin_utc": utc_iso(recs.run_start_ns),
+        "time_origin": (f"arrival_ns/arrival_s of hits and events count from "
+                        f"time_origin_utc ({origin}, record times from "
+                        f"{recs.time_source}); arrival_abs_ns and arrival_utc are "
+                        "absolute (ns since 1970, UTC)"),
         "qc_codes": sorted({f.code for f in qc}),
     }
     return AERunResult(run, hits, events, summary, qc, cfg, pd.DataFrame(noise_rows), sliding)

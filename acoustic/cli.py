@@ -38,11 +38,16 @@ JSON output (--json; keys sorted, NaN as null):
                            mean_energy_V2s, median_energy_V2s, energy_events,
                            b_value, b_value_error, b_value_n, b_value_mc_dB,
                            gain_db (null when unknown), gain_applied_db,
-                           time_source, qc_codes
+                           time_source, time_origin_ns, time_origin_utc
+                           (the absolute time the run-relative times count
+                           from), time_origin, variable_length,
+                           record_samples_min, record_samples_max, qc_codes
     qc                     list of {code, severity, message, channel, value}
     config                 the analysis settings
     hits                   (--hits only) one object per hit: channel, record,
-                           arrival_ns, arrival_s, amplitude_V, amplitude_dB,
+                           arrival_ns, arrival_s (run-relative),
+                           arrival_abs_ns, arrival_utc (absolute, ISO 8601
+                           with ns), amplitude_V, amplitude_dB,
                            duration_s, rise_time_s, counts, energy_V2s, marse_Vs,
                            signal_strength_Vs, ra_s_per_V, average_frequency_Hz,
                            peak_frequency_Hz, event, retrigger, clipped, truncated ...

@@ -34,7 +34,7 @@ from labdata.records import QCFlag
 
 from .kernels import row_checks
 
-__all__ = ["TraceStack", "RecordGroups", "stack_stream", "stack_records",
+__all__ = ["TraceStack", "RecordGroups", "stack_stream", "stack_records", "utc_iso",
            "NOMINAL_SAMPLING_RATE_HZ"]
 
 NOMINAL_SAMPLING_RATE_HZ = 10e6
@@ -99,6 +99,26 @@ class TraceStack:
             raise ValueError("with_data: shape differs")
         return TraceStack(data, self.ids, self.start_ns, self.sampling_rate_hz,
                           self.run_start_ns, self.hit_index, list(self.qc), self.time_source)
+
+
+def utc_iso(ns):
+    """Absolute times as ISO 8601 UTC strings with nanoseconds.
+
+    Parameters
+    ----------
+    ns : int or array_like of int
+        Nanoseconds since 1970-01-01T00:00:00Z (UTC, no leap seconds, as obspy and
+        numpy count). [ns]
+
+    Returns
+    -------
+    str or numpy.ndarray of str
+        ``2014-06-02T09:00:00.123456789Z``: exact to the nanosecond (integer arithmetic
+        of `numpy.datetime64`, no float seconds).
+    """
+    a = np.asarray(ns, dtype=np.int64).astype("datetime64[ns]")
+    out = np.char.add(np.datetime_as_string(a, unit="ns"), "Z")
+    return str(out) if out.ndim == 0 else out
 
 
 def _record_times(traces, meta):
