@@ -46,6 +46,8 @@ from .events import associate, event_rate, sliding_event_rate
 from .features import REFERENCE_V, hit_features
 from .hits import threshold_hits
 from .kernels import flat_top_rows
+from .noise import (DEFAULT_FLATNESS, DEFAULT_SPREAD_SAMPLES, mark_noise, min_arrival_spread_s,
+                    sensor_positions_m)
 from .stack import stack_records, utc_iso
 
 __all__ = ["AEConfig", "AERunResult", "analyse_run", "clipped_records", "summary_table",
@@ -96,6 +98,17 @@ class AEConfig:
         Magnitude bin of the b-value fit (dB_AE/20 units; 0 = unbinned). [-]
     sliding_window_s, sliding_step_s : float
         Sliding event-rate window and step. [s]
+    noise_rejection : bool
+        Mark electrical transients as noise (`acoustic.noise`) and leave them out of the
+        rates, energies and b-value.
+    noise_spread_s : float or None
+        Arrival spread below which an all-channel event is noise; ``None``: derived
+        from ``sensor_locations_mm``, the wave speed and ``source_region_mm`` of the
+        side-car, else `acoustic.noise.DEFAULT_SPREAD_SAMPLES` samples. [s]
+    noise_flatness : float
+        Spectral flatness from which a strong hit is broadband noise. [-]
+    wave_speed_m_s : float or None
+        Wave speed for the spread (default: the side-car's ``wave_speed_m_s``). [m/s]
     """
 
     band_hz: tuple = (50e3, 300e3)
@@ -118,6 +131,10 @@ class AEConfig:
     magnitude_bin: float = 0.0
     sliding_window_s: float = 1.0
     sliding_step_s: float = 0.5
+    noise_rejection: bool = True
+    noise_spread_s: float | None = None
+    noise_flatness: float = DEFAULT_FLATNESS
+    wave_speed_m_s: float | None = None
 
     def to_dict(self) -> dict:
         return {k: list(v) if isinstance(v, tuple) else v for k, v in asdict(self).items()}
@@ -240,6 +257,27 @@ def _pretrigger(meta, fs, shortest, cfg, qc):
     return (edge, i1), edge
 
 
+def _noise_spread(meta, recs, cfg, dead_ch):
+    """Arrival spread below which an all-channel event is noise [s], and its basis."""
+    floor = DEFAULT_SPREAD_SAMPLES / recs.sampling_rate_hz
+    if cfg.noise_spread_s is not None:
+        return float(cfg.noise_spread_s), "configured"
+    live = [c for c in recs.channels if c not in dead_ch]
+    pos = sensor_positions_m(meta, live)
+    v = cfg.wave_speed_m_s or meta.get("wave_speed_m_s")
+    if v and len(pos) == len(live) and len(live) >= 2:
+        region = meta.get("source_region_mm")
+        box = None if region is None else np.asarray(region, dtype=float) * 1e-3
+        s_min = min_arrival_spread_s(np.array(list(pos.values())), float(v), box)
+        where = "the source region" if region is not None else "the sensors' bounding box"
+        if s_min > floor:
+            return s_min, (f"smallest arrival spread of a source in {where} at "
+                           f"{float(v):g} m/s")
+        return floor, (f"{DEFAULT_SPREAD_SAMPLES} samples (the geometry allows "
+                       f"{s_min * 1e6:.3g} us in {where})")
+    return floor, f"{DEFAULT_SPREAD_SAMPLES} samples (no sensor geometry or wave speed)"
+
+
 def _group_hits(groups, cond, thr, sig_m, dead, search_of, cfg, fs):
     """Threshold hits and their features, group by group; ``row`` = stream position."""
     parts = []
@@ -254,7 +292,8 @@ def _group_hits(groups, cond, thr, sig_m, dead, search_of, cfg, fs):
                            hlt_s=cfg.hlt_s, search=search, split=cfg.split, dead=skip)
         h = hit_features(h, det, mea, fs, st.start_ns, sig_m[rows], hdt_s=cfg.hdt_s,
                          pdt_s=cfg.pdt_s, pick_window_s=cfg.pick_window_s, search=search,
-                         pick_on=cfg.pick_on, switch_ratio=cfg.pick_switch_ratio)
+                         pick_on=cfg.pick_on, switch_ratio=cfg.pick_switch_ratio,
+                         flatness_band_hz=cfg.measure_band_hz)
         h["row"] = rows[h["row"].to_numpy().astype(np.int64)]
         parts.append(h)
     out = pd.concat(parts, ignore_index=True) if len(parts) > 1 else parts[0]
@@ -418,6 +457,17 @@ def analyse_run(record, meta=None, config: AEConfig | None = None, *, gain_db=No
         events["incomplete"] = events["event"].isin(edge_ev)
     else:
         events["incomplete"] = pd.Series([], dtype=bool)
+    spread_s, spread_basis = _noise_spread(meta, recs, cfg, dead_ch)
+    if cfg.noise_rejection:
+        noise_counts = mark_noise(hits, events, len(recs.channels) - len(dead_ch), spread_s,
+                                  cfg.noise_flatness, dict(zip(recs.ids, sig_m)))
+    else:
+        hits["noise"], hits["noise_reason"] = False, ""
+        events["noise"], events["noise_reason"] = False, ""
+        noise_counts = {"noise_hits": 0, "noise_events": 0, "noise_hits_simultaneous": 0,
+                        "noise_hits_broadband": 0}
+    all_events = events
+    events = events[~events["noise"]] if len(events) else events
     window = drilling_window_s or meta.get("drilling_window_s")
     if window is None:
         window = (float(recs.start_ns.min()) * 1e-9, float(recs.end_ns.max()) * 1e-9)
@@ -457,6 +507,8 @@ def analyse_run(record, meta=None, config: AEConfig | None = None, *, gain_db=No
         "variable_length": bool(recs.variable_length),
         "records_per_channel": {str(k): int(v) for k, v in per_channel.items()},
         "hits": int(len(hits)), "events": int(len(events)),
+        "hits_signal": int((~hits["noise"]).sum()) if len(hits) else 0,
+        **noise_counts, "noise_spread_s": spread_s, "noise_spread_basis": spread_basis,
         "drilling_window_s": list(window),
         "event_rate_per_s": rate["rate_per_s"],
         "event_rate_censored": rate["censored"],
@@ -477,7 +529,8 @@ def analyse_run(record, meta=None, config: AEConfig | None = None, *, gain_db=No
                         "absolute (ns since 1970, UTC)"),
         "qc_codes": sorted({f.code for f in qc}),
     }
-    return AERunResult(run, hits, events, summary, qc, cfg, pd.DataFrame(noise_rows), sliding)
+    return AERunResult(run, hits, all_events, summary, qc, cfg, pd.DataFrame(noise_rows),
+                       sliding)
 
 
 def summary_table(results) -> pd.DataFrame:

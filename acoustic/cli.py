@@ -20,7 +20,9 @@ __all__ = ["register", "analyse_paths", "ACOUSTIC_VERSION"]
 ACOUSTIC_VERSION = 1
 
 EPILOG = """\
-Per run: hits, events (coincident hits on >= --min-channels sensors), event
+Per run: hits, events (coincident hits on >= --min-channels sensors; electrical
+transients -- every channel within less than the smallest physical arrival
+spread, or a flat spectrum -- are marked noise and left out of what follows), event
 rate in the drilling window [1/s] (censored when a channel reached the DAQ's
 record cap: then a lower bound), mean and median event energy [V^2 s at the
 sensor, gain removed, noise floor subtracted], b-value (Aki-Utsu, M = dB_AE/20)
@@ -41,7 +43,10 @@ JSON output (--json; keys sorted, NaN as null):
                            time_source, time_origin_ns, time_origin_utc
                            (the absolute time the run-relative times count
                            from), time_origin, variable_length,
-                           record_samples_min, record_samples_max, qc_codes
+                           record_samples_min, record_samples_max,
+                           hits_signal, noise_hits, noise_events,
+                           noise_hits_simultaneous, noise_hits_broadband,
+                           noise_spread_s, noise_spread_basis, qc_codes
     qc                     list of {code, severity, message, channel, value}
     config                 the analysis settings
     hits                   (--hits only) one object per hit: channel, record,
@@ -50,7 +55,8 @@ JSON output (--json; keys sorted, NaN as null):
                            with ns), amplitude_V, amplitude_dB,
                            duration_s, rise_time_s, counts, energy_V2s, marse_Vs,
                            signal_strength_Vs, ra_s_per_V, average_frequency_Hz,
-                           peak_frequency_Hz, event, retrigger, clipped, truncated ...
+                           peak_frequency_Hz, spectral_flatness, event,
+                           noise, noise_reason, retrigger, clipped, truncated ...
   failures          list of {path, message}: files of a folder that could not be read
 """
 
@@ -118,7 +124,8 @@ def _fmt(v, spec):
 def _handler(args) -> int:
     cfg = AEConfig(band_hz=(args.band[0], args.band[1]), threshold_sigma=args.threshold_sigma,
                    min_channels=args.min_channels,
-                   coincidence_window_s=args.coincidence_window_us * 1e-6)
+                   coincidence_window_s=args.coincidence_window_us * 1e-6,
+                   noise_rejection=not args.keep_noise, wave_speed_m_s=args.wave_speed)
     if args.gain_db is not None and not math.isfinite(args.gain_db):
         raise InputError(f"--gain-db: expected a finite gain in dB, got {args.gain_db!r}")
     out = analyse_paths(args.paths, cfg, hits=args.hits, gain_db=args.gain_db)
@@ -132,6 +139,9 @@ def _handler(args) -> int:
     for r in out["runs"]:
         s = r["summary"]
         flags = ",".join(s["qc_codes"]) + (" (rate censored)" if s["event_rate_censored"] else "")
+        if s["noise_hits"]:
+            flags += (f" [noise: {s['noise_hits']} hits, {s['noise_events']} events left "
+                      "out]")
         print(f"{r['run']:<12} {s['hits']:>6} {s['events']:>6} {s['event_rate_per_s']:>9.3f} "
               f"{_fmt(s['mean_energy_V2s'], '11.3e')} {_fmt(s['median_energy_V2s'], '12.3e')} "
               f"{_fmt(s['b_value'], '5.2f')} {_fmt(s['b_value_error'], '5.2f')}  {flags}")
@@ -164,6 +174,12 @@ def register(subparsers) -> None:
                    help="sensors an event needs (2)")
     p.add_argument("--coincidence-window-us", type=float, default=60.0,
                    help="coincidence window after the first arrival [us] (60)")
+    p.add_argument("--keep-noise", action="store_true",
+                   help="do not reject electrical transients (all channels at once, flat "
+                        "spectrum) from the rates, energies and b-value")
+    p.add_argument("--wave-speed", type=float, default=None, metavar="M_PER_S",
+                   help="wave speed [m/s] for the noise test's smallest physical arrival "
+                        "spread (default: the side-car's wave_speed_m_s)")
     p.add_argument("--gain-db", type=float, default=None, metavar="DB",
                    help="preamp gain [dB] for every run, overriding the side-car; without "
                         "one the run is analysed at the recorded volts (QC warning)")

@@ -78,7 +78,8 @@ def _analytic_rows(x, nf=None):
 
 def hit_features(hits: pd.DataFrame, detect, measure, sampling_rate_hz, record_start_ns,
                  noise_rms_v, *, hdt_s=200e-6, pdt_s=50e-6, pick_window_s=200e-6,
-                 search=None, pick_on="auto", switch_ratio=12.0) -> pd.DataFrame:
+                 search=None, pick_on="auto", switch_ratio=12.0,
+                 flatness_band_hz=None) -> pd.DataFrame:
     """Features of every hit.
 
     Parameters
@@ -108,12 +109,17 @@ def hit_features(hits: pd.DataFrame, detect, measure, sampling_rate_hz, record_s
         measurement band.
     switch_ratio : float
         Peak-to-noise ratio of the ``"auto"`` switch. [-]
+    flatness_band_hz : tuple of float, optional
+        Band of the spectral flatness (default: every bin but DC). [Hz]
 
     Returns
     -------
     pandas.DataFrame
         ``hits`` with the `FEATURE_COLUMNS` added (and ``onset_sample``, the AIC onset,
-        and ``window_start``, ``window_end``, the energy window, in samples).
+        ``window_start``, ``window_end``, the energy window, in samples, and
+        ``spectral_flatness``: the geometric over the arithmetic mean of the window's
+        power spectrum in ``flatness_band_hz``, Wiener entropy, 1 for a flat spectrum,
+        about 0.56 for white noise's periodogram, near 0 for a narrow-band burst [-]).
     """
     fs = float(sampling_rate_hz)
     dt = 1.0 / fs
@@ -185,11 +191,19 @@ def hit_features(hits: pd.DataFrame, detect, measure, sampling_rate_hz, record_s
         cols["marse_Vs"][g] = row_sums(env, st[g] - p0[g], en[g] + 1 - p0[g]) * dt
     nfft = np.array([scipy.fft.next_fast_len(max(int(v), 2), real=True) for v in w_len],
                     dtype=np.int64)
+    flat = np.full(k, np.nan)
     for size in np.unique(nfft):
         g = np.flatnonzero(nfft == size)
         spec = np.abs(scipy.fft.rfft(gather_windows(measure, rows[g], w_start[g],
                                                     w_start[g] + w_len[g], size), axis=-1))
         cols["peak_frequency_Hz"][g] = (np.argmax(spec[:, 1:], axis=1) + 1) * fs / size
+        f = np.arange(spec.shape[1]) * fs / size
+        inb = (f > 0) if flatness_band_hz is None else \
+            (f >= flatness_band_hz[0]) & (f <= flatness_band_hz[1])
+        p = spec[:, inb] ** 2
+        with np.errstate(divide="ignore", invalid="ignore"):
+            flat[g] = np.exp(np.mean(np.log(np.maximum(p, np.finfo(float).tiny)), axis=1)) \
+                / np.mean(p, axis=1) if p.shape[1] else np.nan
     dur = (en - st) * dt
     rise = (pk - st) * dt
     cols["duration_s"] = dur
@@ -205,4 +219,5 @@ def hit_features(hits: pd.DataFrame, detect, measure, sampling_rate_hz, record_s
     out["onset_sample"] = onset_idx
     out["window_start"] = w_start
     out["window_end"] = w_end
+    out["spectral_flatness"] = flat
     return out

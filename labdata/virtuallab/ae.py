@@ -50,7 +50,8 @@ __all__ = ["EFFECTS", "SAMPLING_RATE_HZ", "RECORD_SAMPLES", "PRETRIGGER_SAMPLES"
            "TRIGGER_V", "MAX_RECORDS_PER_CHANNEL", "FULL_SCALE_V", "CHANNELS", "SENSOR",
            "SENSOR_POSITIONS_MM", "WAVE_SPEED_M_S", "SourceProcess", "draw_source_process",
            "record_triggered", "record_continuous", "simulate_ae_run", "simulate_ae_continuous",
-           "generate_ae_campaign", "burst_waveform", "burst_energy", "trace_id"]
+           "generate_ae_campaign", "burst_waveform", "burst_energy", "electrical_pulse",
+           "trace_id"]
 
 EFFECTS = {
     "ae_dead_channel": "AE sensor S4 delivers only zeros (broken cable) in every run",
@@ -154,6 +155,8 @@ class SourceProcess:
     ``decay_s``, ``phase_rad``, ``xyz_mm`` (n, 3), ``follower`` (True for the
     overlapping second burst of a pair). Rig transients: ``rig_time_ns``,
     ``rig_amplitude_v`` (at the sensor), ``rig_frequency_hz``, ``rig_decay_s``.
+    Electrical transients (`electrical_pulse`): ``elec_time_ns``, ``elec_amplitude_v``
+    (after the preamp), ``elec_decay_s``; they reach every channel at the same sample.
     """
 
     duration_s: float
@@ -170,6 +173,9 @@ class SourceProcess:
     rig_frequency_hz: np.ndarray = field(default_factory=lambda: np.zeros(0))
     rig_decay_s: np.ndarray = field(default_factory=lambda: np.zeros(0))
     onset_fraction: float = ONSET_FRACTION
+    elec_time_ns: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))
+    elec_amplitude_v: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    elec_decay_s: np.ndarray = field(default_factory=lambda: np.zeros(0))
 
     @property
     def n_bursts(self) -> int:
@@ -196,7 +202,9 @@ def draw_source_process(rng, duration_s, event_rate_per_s=20.0, b_value=1.2,
                         decay_range_s=(40e-6, 150e-6), overlap_fraction=0.1,
                         rig_rate_per_s=3.0, rig_amplitude_range_v=(0.005, 0.2),
                         depth_range_mm=(0.0, 15.0),
-                        onset_fraction=ONSET_FRACTION) -> SourceProcess:
+                        onset_fraction=ONSET_FRACTION, electrical_rate_per_s=0.0,
+                        electrical_amplitude_range_v=(0.05, 2.0),
+                        electrical_decay_range_s=(0.2e-6, 1.0e-6)) -> SourceProcess:
     """Draw the AE bursts and rig transients of one run.
 
     Parameters
@@ -227,6 +235,13 @@ def draw_source_process(rng, duration_s, event_rate_per_s=20.0, b_value=1.2,
         Bit depth drilled over the window (sources on the bit face). [mm]
     onset_fraction : float
         Envelope at each burst's onset as a fraction of its peak (`burst_waveform`). [-]
+    electrical_rate_per_s : float
+        Rate of electrical (rig) transients: pick-up spikes that reach all four channels
+        at the same sample, broadband, no travel time (0: none). [1/s]
+    electrical_amplitude_range_v : tuple of float
+        Their peak after the preamp, log-uniform. [V]
+    electrical_decay_range_s : tuple of float
+        Their decay constants, uniform. [s]
 
     Returns
     -------
@@ -263,6 +278,10 @@ def draw_source_process(rng, duration_s, event_rate_per_s=20.0, b_value=1.2,
     order = np.argsort(times, kind="stable")
     rig_n = int(rng.poisson(rig_rate_per_s * duration_s))
     lo, hi = np.log(rig_amplitude_range_v[0]), np.log(rig_amplitude_range_v[1])
+    # drawn from their own stream so that switching them on leaves the bursts unchanged
+    erng = np.random.default_rng(rng.integers(2 ** 63)) if electrical_rate_per_s else None
+    el_n = int(erng.poisson(electrical_rate_per_s * duration_s)) if erng else 0
+    el_lo, el_hi = np.log(electrical_amplitude_range_v[0]), np.log(electrical_amplitude_range_v[1])
     return SourceProcess(
         duration_s=float(duration_s),
         time_ns=times[order],
@@ -278,7 +297,38 @@ def draw_source_process(rng, duration_s, event_rate_per_s=20.0, b_value=1.2,
         rig_frequency_hz=rng.uniform(500.0, 8000.0, rig_n),
         rig_decay_s=rng.uniform(1e-3, 5e-3, rig_n),
         onset_fraction=float(onset_fraction),
+        # on the 100 ns sample clock: the spike starts at the same sample on every channel
+        elec_time_ns=(np.sort(erng.integers(0, dur_ns // SAMPLE_NS, el_n)) * SAMPLE_NS
+                      if el_n else np.zeros(0, np.int64)).astype(np.int64),
+        elec_amplitude_v=np.exp(erng.uniform(el_lo, el_hi, el_n)) if el_n else np.zeros(0),
+        elec_decay_s=(erng.uniform(*electrical_decay_range_s, el_n) if el_n
+                      else np.zeros(0)),
     )
+
+
+def electrical_pulse(t_s, amplitude_v, decay_s):
+    """An electrical pick-up spike: ``A exp(-t/tau)`` for ``t >= 0`` (broadband).
+
+    Its spectrum, :math:`A\\tau / \\sqrt{1 + (2\\pi f \\tau)^2}`, is flat up to
+    :math:`1/(2\\pi\\tau)` (160-800 kHz for tau = 0.2-1 us): unlike an AE burst's
+    narrow carrier. It is added after the preamp, to every channel at the same sample.
+
+    Parameters
+    ----------
+    t_s : array_like
+        Time from the spike. [s]
+    amplitude_v : float
+        Peak after the preamp. [V]
+    decay_s : float
+        Decay constant. [s]
+
+    Returns
+    -------
+    numpy.ndarray
+        Samples (0 before the spike). [V]
+    """
+    t = np.asarray(t_s, dtype=float)
+    return np.where(t >= 0, amplitude_v * np.exp(-np.maximum(t, 0) / decay_s), 0.0)
 
 
 def _arrivals(src: SourceProcess, wave_speed_m_s):
@@ -302,6 +352,13 @@ def _render(out, start_ns, src, arr_ns, amp, ch, gain, resonance, rig=True):
                                             src.phase_rad[k], src.onset_fraction)
     if not rig:
         return
+    for k in np.flatnonzero((src.elec_time_ns < end_ns) &
+                            (src.elec_time_ns + 30 * src.elec_decay_s * 1e9 > start_ns)):
+        i0 = max(0, int(np.ceil((src.elec_time_ns[k] - start_ns) / SAMPLE_NS)))
+        i1 = min(n, int((src.elec_time_ns[k] + 30 * src.elec_decay_s[k] * 1e9 - start_ns)
+                        // SAMPLE_NS) + 1)
+        t = (start_ns + np.arange(i0, i1) * SAMPLE_NS - src.elec_time_ns[k]) * 1e-9
+        out[i0:i1] += electrical_pulse(t, src.elec_amplitude_v[k], src.elec_decay_s[k])
     rlen_ns = 10.0 * src.rig_decay_s * 1e9
     for k in np.flatnonzero((src.rig_time_ns < end_ns) & (src.rig_time_ns + rlen_ns > start_ns)):
         i0 = max(0, int(np.ceil((src.rig_time_ns[k] - start_ns) / SAMPLE_NS)))
@@ -408,6 +465,7 @@ def _trigger_times(src, arr_ns, amp, ch, gain, trigger_v, resonance):
         c = _first_crossing_ns(t, w, trigger_v)
         if c is not None:
             times.append(src.rig_time_ns[k] + c)
+    times += [float(t) for t in src.elec_time_ns[src.elec_amplitude_v >= trigger_v]]
     return np.sort(np.asarray(times, dtype=float))
 
 
@@ -423,6 +481,16 @@ def _daq_records(trig_ns, duration_ns, cap):
         if len(starts) >= cap:
             break
     return starts
+
+
+def _sensor_locations():
+    return {c: list(SENSOR_POSITIONS_MM[c]) for c in CHANNELS}
+
+
+def _bit_face_region(src):
+    """The box the sources lie in: the bit face over the drilled depth. [mm]"""
+    z0 = float(np.floor(src.xyz_mm[:, 2].min())) if src.n_bursts else 0.0
+    return [[-BIT_RADIUS_MM, BIT_RADIUS_MM], [-BIT_RADIUS_MM, BIT_RADIUS_MM], [min(z0, 0.0), 0.0]]
 
 
 def record_triggered(src: SourceProcess, rng, *, run="run", noise_rms_v=DEFAULT_NOISE_RMS_V,
@@ -517,7 +585,9 @@ def record_triggered(src: SourceProcess, rng, *, run="run", noise_rms_v=DEFAULT_
             "record_start_ns": rec_ns, "run_start_ns": run_start_ns,
             "drilling_window_s": [0.0, float(src.duration_s)],
             "max_records_per_channel": int(max_records), "trigger_mode": trigger,
-            "adc_step_v": ADC_STEP_V}
+            "adc_step_v": ADC_STEP_V, "sensor_locations_mm": _sensor_locations(),
+            "wave_speed_m_s": float(wave_speed_m_s),
+            "source_region_mm": _bit_face_region(src)}
     rec = AEHits(Stream(traces), meta=meta, source=f"<virtual lab {run}>",
                  provenance={"format": "virtuallab"})
     truth = _truth(src, arr_ns, amp, gain, noise_rms_v, resonance, starts, max_records,
@@ -577,6 +647,8 @@ def _truth(src, arr_ns, amp, gain, noise_rms_v, resonance, starts, max_records, 
         },
         "rig_time_ns": src.rig_time_ns.tolist(),
         "rig_amplitude_v": src.rig_amplitude_v.tolist(),
+        "electrical_time_ns": src.elec_time_ns.tolist(),
+        "electrical_amplitude_v": src.elec_amplitude_v.tolist(),
         "arrivals": rows,
     }
 

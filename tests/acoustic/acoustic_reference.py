@@ -113,7 +113,7 @@ def analytic_py(x):
 
 def hit_features_py(hits, detect, measure, fs, record_start_ns, noise_rms_v, *, hdt_s=200e-6,
                     pdt_s=50e-6, pick_window_s=200e-6, search=None, pick_on="auto",
-                    switch_ratio=12.0):
+                    switch_ratio=12.0, flatness_band_hz=None):
     """`acoustic.features.hit_features` one hit at a time with numpy (the formulas of its
     docstring written out); returns the same table."""
     import scipy.fft
@@ -132,6 +132,7 @@ def hit_features_py(hits, detect, measure, fs, record_start_ns, noise_rms_v, *, 
     cols["counts"] = h["counts"].to_numpy() if k else np.zeros(0, np.int64)
     extra = {c: np.zeros(k, dtype=np.int64) for c in ("onset_sample", "window_start",
                                                        "window_end")}
+    extra["spectral_flatness"] = np.full(k, np.nan)
     rows, st, en, pk = (h[c].to_numpy() for c in ("row", "start", "end", "peak"))
     split = h["split"].to_numpy()
     for j in range(k):
@@ -161,6 +162,12 @@ def hit_features_py(hits, detect, measure, fs, record_start_ns, noise_rms_v, *, 
         nfft = scipy.fft.next_fast_len(max(v.size, 2), real=True)
         spec = np.abs(scipy.fft.rfft(v, nfft))
         cols["peak_frequency_Hz"][j] = float(np.argmax(spec[1:]) + 1) * fs / nfft
+        f = np.arange(spec.size) * fs / nfft
+        lo_f, hi_f = (0.0, np.inf) if flatness_band_hz is None else flatness_band_hz
+        pw = spec[(f > 0) & (f >= lo_f) & (f <= hi_f)] ** 2
+        # Wiener entropy: geometric over arithmetic mean of the power spectrum
+        extra["spectral_flatness"][j] = np.exp(np.mean(np.log(np.maximum(
+            pw, np.finfo(float).tiny)))) / np.mean(pw) if pw.size else np.nan
     dur, rise = (en - st) * dt, (pk - st) * dt
     cols["duration_s"], cols["rise_time_s"] = dur, rise
     cols["arrival_s"] = cols["arrival_ns"] * 1e-9

@@ -84,15 +84,25 @@ def test_batched_hit_features_equal_the_per_hit_loop(conditioned, pick_on):
     kw = dict(hdt_s=200e-6, pdt_s=50e-6, pick_window_s=100e-6, search=search, pick_on=pick_on)
     got = hit_features(hits, det, mea, FS, stack.start_ns, sig, **kw)
     ref = hit_features_py(hits, det, mea, FS, stack.start_ns, sig, **kw)
+    _equal_but_flatness(got, ref)
+
+
+def _equal_but_flatness(got, ref):
+    """Bit for bit, except the spectral flatness: a mean of logs summed in another order
+    (2-D rows against 1-D), equal to rounding."""
+    np.testing.assert_allclose(got.pop("spectral_flatness"), ref.pop("spectral_flatness"),
+                               rtol=1e-9)
     pd.testing.assert_frame_equal(got, ref, check_exact=True)
 
 
 def test_batched_hit_features_without_search_range_and_without_hits(conditioned):
     stack, det, mea, thr, sig = conditioned
     hits = threshold_hits(det[:40], thr, FS, split=False)
-    got = hit_features(hits, det[:40], mea[:40], FS, stack.start_ns[:40], sig[:40])
-    ref = hit_features_py(hits, det[:40], mea[:40], FS, stack.start_ns[:40], sig[:40])
-    pd.testing.assert_frame_equal(got, ref, check_exact=True)
+    got = hit_features(hits, det[:40], mea[:40], FS, stack.start_ns[:40], sig[:40],
+                       flatness_band_hz=(20e3, 1e6))
+    ref = hit_features_py(hits, det[:40], mea[:40], FS, stack.start_ns[:40], sig[:40],
+                          flatness_band_hz=(20e3, 1e6))
+    _equal_but_flatness(got, ref)
     none = threshold_hits(det[:4], 1e3, FS)
     assert len(none) == 0
     got = hit_features(none, det[:4], mea[:4], FS, stack.start_ns[:4], sig[:4])
