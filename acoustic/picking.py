@@ -74,3 +74,67 @@ def aic_pick(x, i0, i1):
     if i1 - i0 < 8:
         return i0
     return i0 + int(np.argmin(aic_curve(np.asarray(x[i0:i1]))))
+
+
+def highpass_causal(x, sampling_rate_hz, corner_hz, corners=4):
+    """Causal Butterworth high-pass (``scipy.signal.sosfilt``): nothing ahead of an onset.
+
+    A zero-phase filter smears a sharp onset ahead of itself; a causal one only delays
+    it by its group delay (a fraction of a period of the corner; about 0.5 us at
+    300 kHz, measured on the Okubo events' picks).
+
+    Parameters
+    ----------
+    x : array_like
+        Samples. [V]
+    sampling_rate_hz : float
+        Sampling rate. [Hz]
+    corner_hz : float
+        Corner frequency. [Hz]
+    corners : int
+        Filter order. [-]
+
+    Returns
+    -------
+    numpy.ndarray
+        Filtered samples (a least-squares line removed first). [V]
+    """
+    import scipy.signal
+    sos = scipy.signal.butter(int(corners), float(corner_hz), btype="high",
+                              fs=float(sampling_rate_hz), output="sos")
+    return scipy.signal.sosfilt(sos, scipy.signal.detrend(np.asarray(x, dtype=float)))
+
+
+def threshold_aic_pick(y, noise_rms_v, start, k=8.0, back=150, forward=20):
+    """First crossing of ``k`` noise RMS from ``start``, refined by `aic_pick`.
+
+    Parameters
+    ----------
+    y : numpy.ndarray
+        Filtered record. [V]
+    noise_rms_v : float
+        Its noise RMS. [V]
+    start : int
+        First sample searched (the event origin, or the trigger). [samples]
+    k : float
+        Threshold in noise RMS. [-]
+    back, forward : int
+        AIC window before and after the crossing. [samples]
+
+    Returns
+    -------
+    int or None
+        Onset index; None without a crossing.
+    """
+    c = np.flatnonzero(np.abs(y[start:]) > k * noise_rms_v)
+    if not c.size:
+        return None
+    c = start + int(c[0])
+    return aic_pick(y, max(0, c - back), c + forward)
+
+
+def onset_snr(y, onset, noise_rms_v, n=20):
+    """RMS of the ``n`` samples from ``onset`` over the noise RMS (pick quality). [-]"""
+    seg = y[onset:onset + n]
+    return float(np.sqrt(np.mean(seg * seg)) / noise_rms_v) if seg.size and noise_rms_v > 0 \
+        else float("nan")

@@ -1,0 +1,298 @@
+"""Source location from first-arrival picks: grid search, then iterative least squares.
+
+Model: a source at :math:`\\mathbf{s}` (1D, 2D or 3D; the other coordinates held at
+given values, e.g. a fault plane ``z = 0``) and origin time :math:`t_0`; the P wave
+reaches sensor :math:`i` at :math:`t_i = t_0 + |\\mathbf{s} - \\mathbf{x}_i| / v`.
+
+`locate` searches a grid over the region (default: the sensors' bounding box) for the
+point whose residuals, with the best origin time for it (their median), are smallest,
+then refines it with `scipy.optimize.least_squares` (a robust ``soft_l1`` loss by
+default, so that one bad pick -- an S wave taken for the P -- does not drag the source).
+Picks whose residual then exceeds ``outlier_s`` are reported as outliers and left out
+of a final plain least-squares fit (when enough picks remain). The uncertainty is the
+standard error from the Jacobian at the solution, :math:`\\sigma^2 (J^T J)^{-1}` with
+:math:`\\sigma^2` the residual variance of the picks used (``n - p`` degrees of freedom).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.optimize
+
+from labdata.errors import InputError
+
+__all__ = ["Location", "EventPicks", "locate", "pick_and_locate", "travel_times_s"]
+
+
+@dataclass
+class Location:
+    """A located source.
+
+    Attributes
+    ----------
+    xyz_m : numpy.ndarray
+        Source coordinates (fixed ones included). [m]
+    origin_s : float
+        Origin time on the picks' clock. [s]
+    residual_rms_s : float
+        RMS of the residuals of the picks used (outliers left out). [s]
+    uncertainty_m : numpy.ndarray
+        Standard error of each free coordinate (NaN for fixed ones). [m]
+    origin_uncertainty_s : float
+        Standard error of the origin time. [s]
+    residuals_s : dict
+        Pick minus model, per channel. [s]
+    outliers : list of str
+        Channels whose residual exceeds ``outlier_s``.
+    n_picks : int
+        Picks used. [-]
+    """
+
+    xyz_m: np.ndarray
+    origin_s: float
+    residual_rms_s: float
+    uncertainty_m: np.ndarray
+    origin_uncertainty_s: float
+    residuals_s: dict
+    outliers: list
+    n_picks: int
+
+    def to_dict(self) -> dict:
+        return {"x_m": float(self.xyz_m[0]), "y_m": float(self.xyz_m[1]),
+                "z_m": float(self.xyz_m[2]), "origin_s": self.origin_s,
+                "residual_rms_s": self.residual_rms_s,
+                "x_uncertainty_m": float(self.uncertainty_m[0]),
+                "y_uncertainty_m": float(self.uncertainty_m[1]),
+                "z_uncertainty_m": float(self.uncertainty_m[2]),
+                "origin_uncertainty_s": self.origin_uncertainty_s,
+                "n_picks": self.n_picks, "outliers": list(self.outliers)}
+
+
+def travel_times_s(xyz_m, positions_m, wave_speed_m_s):
+    """Straight-ray travel times from ``xyz_m`` to each sensor. [s]"""
+    return np.linalg.norm(np.asarray(positions_m) - np.asarray(xyz_m)[None, :], axis=1) \
+        / wave_speed_m_s
+
+
+def locate(picks_s, positions_m, wave_speed_m_s, *, free=(True, True, True), fixed=None,
+           region_m=None, n_grid=41, loss="soft_l1", scale_s=1e-6, outlier_s=5e-6):
+    """Locate one source from its first-arrival picks.
+
+    Parameters
+    ----------
+    picks_s : dict
+        ``{channel: arrival time}`` on one clock (NaN or missing: not picked). [s]
+    positions_m : dict
+        ``{channel: (x, y, z)}`` sensor coordinates. [m]
+    wave_speed_m_s : float
+        P-wave speed. [m/s]
+    free : tuple of bool
+        Which of x, y, z are unknown (1D: ``(True, False, False)``; a fault plane:
+        ``(True, True, False)``).
+    fixed : array_like, optional
+        Values of the coordinates that are not free (default 0). [m]
+    region_m : array_like, optional
+        ``(3, 2)`` box the source is searched and kept in (the least squares are bounded
+        by it); default the sensors' bounding box (fixed axes ignored). [m]
+    n_grid : int
+        Grid points per free axis. [-]
+    loss : str
+        `scipy.optimize.least_squares` loss (``linear`` for plain least squares).
+    scale_s : float
+        Residual scale of the robust loss (``f_scale``). [s]
+    outlier_s : float
+        Residual beyond which a pick is listed as an outlier. [s]
+
+    Returns
+    -------
+    Location
+
+    Raises
+    ------
+    InputError
+        Fewer picks than unknowns + 1, a sensor without coordinates, a bad speed.
+    """
+    if not (np.isfinite(wave_speed_m_s) and wave_speed_m_s > 0):
+        raise InputError(f"wave_speed_m_s: expected a positive speed, got {wave_speed_m_s!r}")
+    ch = [c for c, t in picks_s.items() if t is not None and np.isfinite(t)]
+    missing = [c for c in ch if c not in positions_m]
+    if missing:
+        raise InputError(f"locate: no sensor coordinates for {', '.join(missing[:4])}")
+    free = np.asarray(free, bool)
+    nfree = int(free.sum())
+    if len(ch) < nfree + 2:
+        raise InputError(f"locate: {len(ch)} picks for {nfree} coordinates and the origin "
+                         f"time; need at least {nfree + 2}")
+    t = np.array([picks_s[c] for c in ch], dtype=float)
+    pos = np.array([positions_m[c] for c in ch], dtype=float)
+    base = np.zeros(3) if fixed is None else np.asarray(fixed, dtype=float).copy()
+    box = np.column_stack([pos.min(0), pos.max(0)]) if region_m is None else \
+        np.asarray(region_m, dtype=float).reshape(3, 2)
+    v = float(wave_speed_m_s)
+
+    def full(p):
+        xyz = base.copy()
+        xyz[free] = p
+        return xyz
+
+    # grid search: for each point the best origin is the median of t - d/v
+    axes = [np.linspace(box[i, 0], box[i, 1], n_grid if box[i, 1] > box[i, 0] else 1)
+            for i in np.flatnonzero(free)]
+    g = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, nfree)
+    pts = np.repeat(base[None, :], len(g), axis=0)
+    pts[:, free] = g
+    d = np.linalg.norm(pts[:, None, :] - pos[None, :, :], axis=2) / v
+    t0 = np.median(t[None, :] - d, axis=1)
+    cost = np.median(np.abs(t[None, :] - d - t0[:, None]), axis=1)
+    k = int(np.argmin(cost))
+    x0 = np.concatenate([g[k], [t0[k]]])
+
+    def resid_all(p):
+        return (t - p[-1] - np.linalg.norm(pos - full(p[:-1])[None, :], axis=1) / v) / scale_s
+
+    use = np.ones(len(t), bool)
+
+    def resid(p):
+        return resid_all(p)[use]
+
+    lo = np.concatenate([box[free, 0], [-np.inf]])
+    hi = np.concatenate([box[free, 1], [np.inf]])
+    flat_ax = lo[:-1] == hi[:-1]
+    hi[:-1][flat_ax] += 1e-12     # a degenerate axis of the box: held (bounds must differ)
+    sol = scipy.optimize.least_squares(resid, np.clip(x0, lo, hi), loss=loss, f_scale=1.0,
+                                       bounds=(lo, hi),
+                                       x_scale=np.concatenate([np.full(nfree, 0.01), [1e-6]]))
+    r = resid_all(sol.x) * scale_s
+    inl = np.abs(r) <= outlier_s
+    if not inl.all() and inl.sum() >= nfree + 2:
+        # reject the outliers and refit the rest by plain least squares
+        use = inl
+        sol = scipy.optimize.least_squares(resid, sol.x, loss="linear", bounds=(lo, hi),
+                                           x_scale=np.concatenate([np.full(nfree, 0.01),
+                                                                   [1e-6]]))
+        r = resid_all(sol.x) * scale_s
+    dof = max(1, int(use.sum()) - (nfree + 1))
+    sigma2 = float(np.sum(r[use] ** 2) / dof)
+    jac = sol.jac * scale_s
+    try:
+        cov = np.linalg.inv(jac.T @ jac) * sigma2
+        se = np.sqrt(np.clip(np.diag(cov), 0, None))
+    except np.linalg.LinAlgError:
+        se = np.full(nfree + 1, np.nan)
+    unc = np.full(3, np.nan)
+    unc[free] = se[:-1]
+    return Location(full(sol.x[:-1]), float(sol.x[-1]),
+                    float(np.sqrt(np.mean(r[use] ** 2))),
+                    unc, float(se[-1]), dict(zip(ch, r.tolist())),
+                    [c for c, rr in zip(ch, r) if abs(rr) > outlier_s], len(ch))
+
+
+@dataclass
+class EventPicks:
+    """Picks and location of one event record (see `pick_and_locate`).
+
+    Attributes
+    ----------
+    picks : pandas.DataFrame
+        One row per channel: ``channel``, ``first_pass_s`` (threshold + AIC),
+        ``pick_s`` (AIC in the window the location predicts), ``predicted_s``,
+        ``snr`` (RMS of 2 us after the pick over the noise), ``clear`` (snr >=
+        ``min_snr``: used in the final location), times from the record's first sample.
+    location : Location
+        From the clear picks.
+    first_location : Location
+        From the earliest first-pass picks.
+    """
+
+    picks: object
+    location: Location
+    first_location: Location
+
+
+def pick_and_locate(stream, positions_m, wave_speed_m_s, *, origin_sample=0,
+                    highpass_hz=300e3, k=8.0, n_first=6, window_s=(-10e-6, 5e-6),
+                    min_snr=3.0, iterations=2, free=(True, True, False), fixed=None,
+                    region_m=None):
+    """Pick the P arrivals of one multi-channel event record and locate it.
+
+    1. Each trace is high-passed causally (`acoustic.picking.highpass_causal`); the
+       noise RMS is the median-square of the samples before ``origin_sample``.
+    2. First pass: the first ``k``-sigma crossing after ``origin_sample``, refined by AIC.
+       On far sensors the P is often buried and this is the S wave: so only the
+       ``n_first`` earliest picks locate the source first (robust grid + least squares).
+    3. Each channel is re-picked by AIC in ``window_s`` around the predicted P arrival;
+       the clear picks (onset SNR >= ``min_snr``) relocate the source; repeated
+       ``iterations`` times.
+
+    Parameters
+    ----------
+    stream : obspy.Stream
+        One event, one trace per sensor, common start and rate.
+    positions_m : dict
+        ``{trace id: (x, y, z)}``. [m]
+    wave_speed_m_s : float
+        P-wave speed. [m/s]
+    origin_sample : int
+        Samples before the event (pre-trigger): the noise window, and where the search
+        starts. [samples]
+    highpass_hz : float
+        High-pass corner. [Hz]
+    k : float
+        First-pass threshold in noise RMS. [-]
+    n_first : int
+        Earliest first-pass picks used for the first location. [-]
+    window_s : tuple of float
+        Re-pick window around the predicted arrival. [s]
+    min_snr : float
+        Onset SNR of a clear pick. [-]
+    iterations : int
+        Re-pick / relocate rounds. [-]
+    free, fixed, region_m
+        As in `locate`.
+
+    Returns
+    -------
+    EventPicks
+    """
+    import pandas as pd
+
+    from .picking import aic_pick, highpass_causal, onset_snr, threshold_aic_pick
+    if origin_sample < 256:
+        raise InputError(f"origin_sample: {origin_sample} samples before the event leave too "
+                         "few for the noise RMS (256 needed)")
+    fs = float(stream[0].stats.sampling_rate)
+    ids = [tr.id for tr in stream if tr.id in positions_m]
+    y = {tr.id: highpass_causal(tr.data, fs, highpass_hz) for tr in stream
+         if tr.id in positions_m}
+    noise = {c: float(np.sqrt(np.median(y[c][:origin_sample] ** 2))) for c in ids}
+    first = {}
+    for c in ids:
+        p = threshold_aic_pick(y[c], noise[c], origin_sample, k)
+        first[c] = p / fs if p is not None else np.nan
+    early = sorted((c for c in ids if np.isfinite(first[c])), key=first.get)[:n_first]
+    loc0 = locate({c: first[c] for c in early}, positions_m, wave_speed_m_s, free=free,
+                  fixed=fixed, region_m=region_m)
+    loc = loc0
+    pick, snr, pred = {}, {}, {}
+    for _ in range(max(1, iterations)):
+        for c in ids:
+            tp = loc.origin_s + float(travel_times_s(loc.xyz_m, [positions_m[c]],
+                                                     wave_speed_m_s)[0])
+            pred[c] = tp
+            i0, i1 = int(round((tp + window_s[0]) * fs)), int(round((tp + window_s[1]) * fs))
+            if i0 < 1 or i1 > len(y[c]) or i1 - i0 < 8:
+                pick[c], snr[c] = np.nan, np.nan
+                continue
+            j = aic_pick(y[c], i0, i1)
+            pick[c], snr[c] = j / fs, onset_snr(y[c], j, noise[c], int(round(2e-6 * fs)))
+        clear = {c: pick[c] for c in ids if np.isfinite(pick[c]) and snr[c] >= min_snr}
+        if len(clear) >= int(np.sum(free)) + 2:
+            loc = locate(clear, positions_m, wave_speed_m_s, free=free, fixed=fixed,
+                         region_m=region_m)
+    table = pd.DataFrame({"channel": ids, "first_pass_s": [first[c] for c in ids],
+                          "pick_s": [pick[c] for c in ids],
+                          "predicted_s": [pred[c] for c in ids],
+                          "snr": [snr[c] for c in ids], "noise_rms_V": [noise[c] for c in ids]})
+    table["clear"] = table["snr"] >= min_snr
+    return EventPicks(table, loc, loc0)
