@@ -413,6 +413,10 @@ def analyse_run(record, meta=None, config: AEConfig | None = None, *, gain_db=No
     hits["threshold_V"] = thr[rows_h] if len(hits) else np.zeros(0)
     hits["clipped"] = clip[rows_h] if len(hits) else np.zeros(0, bool)
     hits["record_samples"] = recs.npts[rows_h] if len(hits) else np.zeros(0, np.int64)
+    # first threshold crossing on the run clock (the trigger time AE systems report)
+    hits["first_crossing_ns"] = (recs.start_ns[rows_h] + np.rint(
+        hits["start"].to_numpy() * recs.sample_ns).astype(np.int64)) if len(hits) else \
+        np.zeros(0, np.int64)
     # Sample indices say so in their names in the published table.
     hits = hits.rename(columns={c: f"{c}_sample" for c in ("start", "end", "peak")} |
                        {"window_start": "window_start_sample",

@@ -57,6 +57,12 @@ JSON output (--json; keys sorted, NaN as null):
                            signal_strength_Vs, ra_s_per_V, average_frequency_Hz,
                            peak_frequency_Hz, spectral_flatness, event,
                            noise, noise_reason, retrigger, clipped, truncated ...
+    acquisition_comparison  (Vallen .tradb with its .pridb) bitrock's hits against
+                           the acquisition's: pairs, unmatched_acquisition,
+                           unmatched_bitrock, median_abs_d_amplitude_dB,
+                           median_energy_ratio, median/p95 of |d rise time|,
+                           |d duration|, |d counts|; with --hits also
+                           acquisition_pairs (one object per pair)
   failures          list of {path, message}: files of a folder that could not be read
 """
 
@@ -112,6 +118,16 @@ def analyse_paths(paths, config: AEConfig | None = None, hits=False, gain_db=Non
             results.append(res)
             d = res.to_dict(hits=hits)
             d["source"] = rec.source
+            pri = (rec.meta or {}).get("vallen_pridb")
+            if pri:
+                from labdata.io.vallen import read_vallen_hits
+
+                from .compare import compare_hits
+                pairs, summ = compare_hits(res.hits, read_vallen_hits(pri),
+                                           float(rec.data[0].stats.sampling_rate))
+                d["acquisition_comparison"] = summ
+                if hits:
+                    d["acquisition_pairs"] = pairs
             runs.append(d)
     return {"acoustic_version": ACOUSTIC_VERSION, "runs": runs,
             "failures": [{"path": a, "message": b} for a, b in fails], "results": results}
@@ -151,6 +167,15 @@ def _handler(args) -> int:
             for h in r["hits"].to_dict(orient="records"):
                 print("   " + "  ".join(f"{c}={h[c]:.9g}" if isinstance(h[c], float)
                                         else f"{c}={h[c]}" for c in cols))
+        c = r.get("acquisition_comparison")
+        if c:
+            print(f"   vs the acquisition's hits ({c['pairs']} pairs, "
+                  f"{c['unmatched_acquisition']} of theirs and {c['unmatched_bitrock']} of "
+                  f"ours unpaired): median |d amplitude| "
+                  f"{_fmt(c['median_abs_d_amplitude_dB'], '.2f')} dB, median energy ratio "
+                  f"{_fmt(c['median_energy_ratio'], '.3f')}, median "
+                  f"|d rise time| {_fmt(c['median_abs_d_rise_time_s'], '.2e')} s, median |d "
+                  f"counts| {_fmt(c['median_abs_d_counts'], '.0f')}")
     for f in out["failures"]:
         print(f"failed: {f['path']}: {f['message']}")
     return 0
@@ -163,7 +188,8 @@ def register(subparsers) -> None:
         description=__doc__.splitlines()[0], epilog=EPILOG,
         formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("paths", nargs="+", metavar="FILE_OR_FOLDER",
-                   help="AE MiniSEED file(s) (with side-car) or campaign folder(s)")
+                   help="AE MiniSEED file(s) (with side-car), Vallen .tradb/.pridb, or "
+                        "campaign folder(s)")
     p.add_argument("--json", action="store_true", help="JSON output (fields below)")
     p.add_argument("--hits", action="store_true", help="include the per-hit table")
     p.add_argument("--band", nargs=2, type=float, default=(50e3, 300e3),

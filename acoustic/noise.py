@@ -5,7 +5,8 @@ channel through the cables at the same instant. A mechanical wave cannot: it tra
 from its source at the wave speed ``v``, so the arrivals of one source at sensors
 ``x_i`` spread by
 
-.. math:: S(\\mathbf{s}) = \\max_i |\\mathbf{s}-\\mathbf{x}_i|/v - \\min_i |\\mathbf{s}-\\mathbf{x}_i|/v
+.. math:: S(\\mathbf{s}) = \\max_i |\\mathbf{s}-\\mathbf{x}_i|/v
+          - \\min_i |\\mathbf{s}-\\mathbf{x}_i|/v
 
 and over the region the sources can lie in (the bit face, the specimen) the spread is
 at least :math:`S_\\min = \\min_{\\mathbf{s}} S(\\mathbf{s})` (`min_arrival_spread_s`, a grid

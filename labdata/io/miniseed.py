@@ -47,7 +47,7 @@ from ..errors import FormatError, InputError
 from ..jsonio import to_jsonable
 from .assemble import LOADER_VERSION, RECORD_TYPES, sha256_hex
 
-__all__ = ["read_ae", "write_ae", "calibration_flags", "OPTIONAL_CALIBRATION", "adc_counts", "detect_adc_step", "detect_waveform_format",
+__all__ = ["read_ae", "write_ae", "ae_record", "calibration_flags", "OPTIONAL_CALIBRATION", "adc_counts", "detect_adc_step", "detect_waveform_format",
            "sidecar_path", "REFUSED_FORMATS", "SIDECAR_TYPES"]
 
 REFUSED_FORMATS = frozenset({"PICKLE"})
@@ -449,10 +449,31 @@ def read_ae(path, format: str | None = None, sidecar=None, qc: bool = True):
     if meta.get("adc_step_v") is not None:
         _counts_to_volts(st, float(meta["adc_step_v"]),
                          meta.get("adc_float_dtype") or "float64", car)
-    prov = {"sha256": sha256_hex(raw), "format": fmt.lower(), "loader": LOADER_VERSION,
+    return ae_record(st, meta, p, raw, fmt.lower(), car, car_sha, qc)
+
+
+def ae_record(st, meta, path, raw, fmt, sidecar, sidecar_sha, qc=True):
+    """An `AEHits` record with its provenance and the AE QC flags (any AE reader).
+
+    Parameters
+    ----------
+    st : obspy.Stream
+        Traces in volts.
+    meta : dict
+        Side-car metadata.
+    path : Path
+        The waveform file; ``raw`` its bytes (hashed).
+    fmt : str
+        Format name for the provenance.
+    sidecar, sidecar_sha : str or None
+        The metadata file and its sha256.
+    qc : bool
+        Run `labdata.qc.check` and `calibration_flags`.
+    """
+    prov = {"sha256": sha256_hex(raw), "format": fmt, "loader": LOADER_VERSION,
             "bytes": len(raw), "traces": len(st), "original_columns": sorted({t.id for t in st}),
-            "sidecar": str(car) if car else None, "sidecar_sha256": car_sha}
-    rec = RECORD_TYPES["ae"](data=st, meta=meta, source=str(p), provenance=prov)
+            "sidecar": str(sidecar) if sidecar else None, "sidecar_sha256": sidecar_sha}
+    rec = RECORD_TYPES["ae"](data=st, meta=meta, source=str(path), provenance=prov)
     if qc:
         from ..qc import check
         rec.qc.extend(check(rec))

@@ -33,7 +33,9 @@ AE_SUFFIXES = (".mseed", ".miniseed", ".msd", ".sac", ".segy", ".sgy", ".su", ".
                ".seg2")
 NATIVE = {".lvm": "actuator", ".tdms": "actuator", ".las": "drilloff", ".xlsx": "sieve",
           ".xlsm": "sieve"}
-KNOWN_SUFFIXES = TEXT_SUFFIXES + tuple(NATIVE) + AE_SUFFIXES
+VALLEN_SUFFIXES = (".tradb", ".pridb")   # Vallen AE databases (labdata.io.vallen)
+# a folder's .pridb is read with its .tradb partner, not on its own
+KNOWN_SUFFIXES = TEXT_SUFFIXES + tuple(NATIVE) + AE_SUFFIXES + (".tradb",)
 
 
 def _suffix(source) -> str:
@@ -124,6 +126,8 @@ def detect_kind(path) -> str:
     sfx = p.suffix.lower()
     if sfx in NATIVE:
         return NATIVE[sfx]
+    if sfx in VALLEN_SUFFIXES:
+        return "ae"
     if sfx in TEXT_SUFFIXES:
         return _text_kind(p)
     head = _head(p)
@@ -167,6 +171,9 @@ _READERS = {"actuator": read_actuator, "drilloff": read_drilloff, "sieve": read_
 def load(path, qc: bool = True):
     """Load any lab file into its typed record, detecting the kind (`detect_kind`)."""
     kind = detect_kind(path)
+    if kind == "ae" and _suffix(path) in VALLEN_SUFFIXES:
+        from .vallen import read_vallen
+        return read_vallen(path, qc=qc)
     if kind == "ae":
         return read_ae(path, qc=qc)
     return _READERS[kind](path, qc=qc)
