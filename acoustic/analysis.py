@@ -296,7 +296,9 @@ def _group_hits(groups, cond, thr, sig_m, dead, search_of, cfg, fs):
                          flatness_band_hz=cfg.measure_band_hz)
         h["row"] = rows[h["row"].to_numpy().astype(np.int64)]
         parts.append(h)
-    out = pd.concat(parts, ignore_index=True) if len(parts) > 1 else parts[0]
+    # column-wise numpy concatenation: pandas' concat of hundreds of frames is slower
+    out = pd.DataFrame({c: np.concatenate([q[c].to_numpy() for q in parts])
+                        for c in parts[0].columns}) if len(parts) > 1 else parts[0]
     return out.sort_values(["row", "start"], kind="stable").reset_index(drop=True)
 
 

@@ -20,6 +20,8 @@ the band; `acoustic.analysis` flags ``band_mismatch``).
 """
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 import scipy.signal
 from obspy import Stream
@@ -104,8 +106,14 @@ def bandpass_sos(freqmin_hz, freqmax_hz, sampling_rate_hz, corners=4):
     if not 0 < freqmin_hz < freqmax_hz < nyq:
         raise InputError(f"band: expected 0 < freqmin < freqmax < Nyquist ({nyq:g} Hz), got "
                          f"{freqmin_hz!r}-{freqmax_hz!r} Hz")
-    return scipy.signal.iirfilter(int(corners), [freqmin_hz / nyq, freqmax_hz / nyq],
-                                  btype="band", ftype="butter", output="sos")
+    # designed once per band (variable-length runs filter group after group)
+    return _design(int(corners), float(freqmin_hz / nyq), float(freqmax_hz / nyq)).copy()
+
+
+@functools.lru_cache(maxsize=64)
+def _design(corners, lo, hi):
+    return scipy.signal.iirfilter(corners, [lo, hi], btype="band", ftype="butter",
+                                  output="sos")
 
 
 def edge_samples(freqmin_hz, sampling_rate_hz, periods=2.0):

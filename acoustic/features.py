@@ -213,11 +213,11 @@ def hit_features(hits: pd.DataFrame, detect, measure, sampling_rate_hz, record_s
         cols["amplitude_dB"] = 20 * np.log10(cols["amplitude_V"] / REFERENCE_V)
         cols["ra_s_per_V"] = rise / cols["amplitude_V"]
         cols["average_frequency_Hz"] = np.where(dur > 0, cols["counts"] / dur, np.nan)
-    out = h.copy()
-    for c in FEATURE_COLUMNS:
-        out[c] = cols[c]
-    out["onset_sample"] = onset_idx
-    out["window_start"] = w_start
-    out["window_end"] = w_end
-    out["spectral_flatness"] = flat
-    return out
+    # one construction instead of a column insert per feature (runs of variable-length
+    # records call this once per record length)
+    new = {c: cols[c] for c in FEATURE_COLUMNS} | {
+        "onset_sample": onset_idx, "window_start": w_start, "window_end": w_end,
+        "spectral_flatness": flat}
+    data = {c: new[c] if c in new else h[c].to_numpy() for c in h.columns}
+    data |= {c: v for c, v in new.items() if c not in data}
+    return pd.DataFrame(data, index=h.index)

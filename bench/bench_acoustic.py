@@ -2,7 +2,8 @@
 
 Run: ``python bench/bench_acoustic.py [--repeat N]``. Prints samples/s for the whole
 `acoustic.analysis.analyse_run` and for its stages, one core (BLAS/numba threads pinned to
-1 before numpy is imported). Target: the full run in under 1 s.
+1 before numpy is imported), then for a run of Vallen-style variable-length records of the
+same count. Target: the full run in under 1 s.
 """
 import os
 
@@ -84,6 +85,21 @@ def main(argv=None):
           f"{t_obspy:.3f} s  ({t_obspy / t_filt:.1f}x)")
     print(f"  threshold hits (CPU):   {t_hits:.3f} s   ({len(hits)} hits)")
     print(f"  hit features (CPU):     {t_feat:.3f} s")
+
+    # Vallen-style records whose length follows the hit: grouped by length, not padded.
+    vrec, _ = ae.simulate_ae_run(np.random.default_rng(1), 12.0, event_rate_per_s=120,
+                                 max_records=250, variable_length=True)
+    n_v = sum(tr.stats.npts for tr in vrec.data)
+    lens = {tr.stats.npts for tr in vrec.data}
+    analyse_run(vrec)
+    best_v = np.inf
+    for _ in range(args.repeat):
+        c = time.process_time()
+        res_v = analyse_run(vrec)
+        best_v = min(best_v, time.process_time() - c)
+    print(f"variable-length run: {len(vrec.data)} traces, {len(lens)} distinct lengths "
+          f"({min(lens)}-{max(lens)} samples), {n_v / 1e6:.1f} M samples: CPU {best_v:.3f} s "
+          f"({n_v / best_v / 1e6:.1f} M samples/s; {res_v.summary['hits']} hits)")
 
 
 if __name__ == "__main__":
