@@ -99,3 +99,12 @@ def test_bad_vallen_input(tmp_path, vrun):
     noisy.data[0].data = noisy.data[0].data + np.float32(1e-7)
     with pytest.raises(InputError, match="not int16 ADC counts"):
         write_vallen(noisy, tmp_path / "offgrid")
+
+
+def test_a_folder_with_a_vallen_pair_gives_one_ae_record(vrun, tmp_path):
+    from labdata.campaign import load_campaign
+    write_vallen(vrun, tmp_path / "run")
+    camp = load_campaign(tmp_path)
+    ae_recs = [r for r in camp.records if r.kind == "ae"]
+    assert len(ae_recs) == 1 and not camp.failures
+    assert ae_recs[0].provenance["format"] == "vallen"

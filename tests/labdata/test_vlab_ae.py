@@ -154,3 +154,51 @@ def test_generate_ae_campaign_small():
         assert "arrivals" not in truth
         import json
         json.dumps(truth)   # JSON-able
+
+
+def test_electrical_transients_reach_every_channel_at_the_same_sample():
+    import numpy as np
+    from labdata.virtuallab import ae
+    rec, truth = ae.simulate_ae_run(np.random.default_rng(7), 1.0, event_rate_per_s=0.0,
+                                    rig_rate_per_s=0.0, noise_rms_v=1e-9,
+                                    electrical_rate_per_s=20)
+    et = truth["electrical_time_ns"]
+    assert len(et) >= 10 and all(t % 100 == 0 for t in et)
+    lo, hi = 0.05, 2.0
+    assert all(lo <= a <= hi for a in truth["electrical_amplitude_v"])
+    st = rec.data
+    assert len(st) >= 4 * 5
+    for k in range(0, len(st), 4):          # the four channels of one trigger: identical
+        for j in range(1, 4):
+            np.testing.assert_array_equal(st[k].data, st[k + j].data)
+    # the spike's first sample: A exp(0) on the ADC grid
+    x = st[0].data
+    i = int(np.flatnonzero(np.abs(x) > 1e-3)[0])
+    t0 = st[0].stats.ae.run_time_ns + i * 100
+    assert t0 in et
+
+
+def test_switching_the_transients_on_leaves_the_bursts_unchanged():
+    import numpy as np
+    from labdata.virtuallab import ae
+    a = ae.draw_source_process(np.random.default_rng(3), 2.0)
+    b = ae.draw_source_process(np.random.default_rng(3), 2.0, electrical_rate_per_s=30)
+    np.testing.assert_array_equal(a.time_ns, b.time_ns)
+    np.testing.assert_array_equal(a.amplitude_v, b.amplitude_v)
+    assert a.elec_time_ns.size == 0 and b.elec_time_ns.size > 20
+
+
+def test_variable_length_records_end_a_tail_after_the_last_trigger_level_sample():
+    import numpy as np
+    from labdata.virtuallab import ae
+    rec, _ = ae.simulate_ae_run(np.random.default_rng(9), 1.0, event_rate_per_s=30,
+                                rig_rate_per_s=0.0, noise_rms_v=1e-9, variable_length=True)
+    n = np.array([tr.stats.npts for tr in rec.data])
+    assert n.min() >= ae.MIN_RECORD_SAMPLES and n.max() <= ae.RECORD_SAMPLES
+    assert len(set(n.tolist())) > 5
+    for tr in rec.data:
+        loud = np.flatnonzero(np.abs(tr.data) >= ae.TRIGGER_V)
+        m = tr.stats.npts
+        if loud.size and m < ae.RECORD_SAMPLES and m > ae.MIN_RECORD_SAMPLES:
+            # +-1: the ADC rounding can move the boundary sample across the level
+            assert abs(m - (loud[-1] + ae.HIT_TAIL_SAMPLES)) <= 1
