@@ -46,6 +46,7 @@ from .events import associate, event_rate, sliding_event_rate
 from .features import REFERENCE_V, hit_features
 from .hits import threshold_hits
 from .kernels import flat_top_rows
+from .location import locate_many
 from .noise import (DEFAULT_FLATNESS, DEFAULT_SPREAD_SAMPLES, mark_noise, min_arrival_spread_s,
                     sensor_positions_m)
 from .stack import stack_records, utc_iso
@@ -161,7 +162,11 @@ class AERunResult:
         ``retrigger``, ``event`` (-1: none).
     events : pandas.DataFrame
         One row per event (coincident hits), with ``first_arrival_abs_ns`` and
-        ``first_arrival_utc`` beside the run-relative times.
+        ``first_arrival_utc`` beside the run-relative times, ``noise`` and
+        ``noise_reason``, and, when the side-car gives ``sensor_locations_mm`` and a wave
+        speed is known, the location from the hits' picks (`LOCATION_COLUMNS`: ``x_m``,
+        ``y_m``, ``z_m``, their standard errors, ``location_rms_s``; NaN when not
+        located).
     summary : dict
         Per-run figures (JSON-ready; keys carry units).
     qc : list of QCFlag
@@ -276,6 +281,40 @@ def _noise_spread(meta, recs, cfg, dead_ch):
         return floor, (f"{DEFAULT_SPREAD_SAMPLES} samples (the geometry allows "
                        f"{s_min * 1e6:.3g} us in {where})")
     return floor, f"{DEFAULT_SPREAD_SAMPLES} samples (no sensor geometry or wave speed)"
+
+
+LOCATION_COLUMNS = ("x_m", "y_m", "z_m", "x_uncertainty_m", "y_uncertainty_m",
+                    "z_uncertainty_m", "location_rms_s")
+
+
+def _locate_events(hits, events, meta, recs, cfg, dead_ch):
+    """Locate each signal event from its hits' picks (`acoustic.location.locate_many`).
+
+    Needs ``sensor_locations_mm`` for the channels and a wave speed (config or side-car);
+    the search box is ``source_region_mm`` (else the sensors' bounding box). Events with
+    fewer than 4 picks (3D + origin) and noise events stay unlocated (NaN).
+    """
+    for c in LOCATION_COLUMNS:
+        events[c] = np.nan
+    v = cfg.wave_speed_m_s or meta.get("wave_speed_m_s")
+    pos = sensor_positions_m(meta, recs.channels)
+    if not (v and len(pos) >= 4 and len(events)):
+        return
+    region = meta.get("source_region_mm")
+    box = None if region is None else np.asarray(region, dtype=float) * 1e-3
+    chans = sorted(pos)
+    col = {c: i for i, c in enumerate(chans)}
+    ev_row = {e: i for i, e in enumerate(events["event"])}
+    picks = np.full((len(events), len(chans)), np.nan)
+    h = hits[(hits["event"] >= 0) & hits["channel"].isin(chans)]
+    picks[[ev_row[e] for e in h["event"]], [col[c] for c in h["channel"]]] = \
+        h["arrival_ns"].to_numpy() * 1e-9
+    picks[events["noise"].to_numpy(bool)] = np.nan       # noise is not located
+    r = locate_many(picks, np.array([pos[c] for c in chans]), float(v), box)
+    events["x_m"], events["y_m"], events["z_m"] = r["xyz_m"].T
+    (events["x_uncertainty_m"], events["y_uncertainty_m"],
+     events["z_uncertainty_m"]) = r["uncertainty_m"].T
+    events["location_rms_s"] = r["residual_rms_s"]
 
 
 def _group_hits(groups, cond, thr, sig_m, dead, search_of, cfg, fs):
@@ -472,6 +511,7 @@ def analyse_run(record, meta=None, config: AEConfig | None = None, *, gain_db=No
         events["noise"], events["noise_reason"] = False, ""
         noise_counts = {"noise_hits": 0, "noise_events": 0, "noise_hits_simultaneous": 0,
                         "noise_hits_broadband": 0}
+    _locate_events(hits, events, meta, recs, cfg, dead_ch)
     all_events = events
     events = events[~events["noise"]] if len(events) else events
     window = drilling_window_s or meta.get("drilling_window_s")
@@ -515,6 +555,7 @@ def analyse_run(record, meta=None, config: AEConfig | None = None, *, gain_db=No
         "hits": int(len(hits)), "events": int(len(events)),
         "hits_signal": int((~hits["noise"]).sum()) if len(hits) else 0,
         **noise_counts, "noise_spread_s": spread_s, "noise_spread_basis": spread_basis,
+        "located_events": int(np.isfinite(events["x_m"]).sum()) if len(events) else 0,
         "drilling_window_s": list(window),
         "event_rate_per_s": rate["rate_per_s"],
         "event_rate_censored": rate["censored"],

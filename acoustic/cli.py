@@ -46,7 +46,10 @@ JSON output (--json; keys sorted, NaN as null):
                            record_samples_min, record_samples_max,
                            hits_signal, noise_hits, noise_events,
                            noise_hits_simultaneous, noise_hits_broadband,
-                           noise_spread_s, noise_spread_basis, qc_codes
+                           noise_spread_s, noise_spread_basis,
+                           located_events (events located from their picks when
+                           the side-car has sensor_locations_mm and a wave speed
+                           is known), qc_codes
     qc                     list of {code, severity, message, channel, value}
     config                 the analysis settings
     hits                   (--hits only) one object per hit: channel, record,

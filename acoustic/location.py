@@ -22,7 +22,8 @@ import scipy.optimize
 
 from labdata.errors import InputError
 
-__all__ = ["Location", "EventPicks", "locate", "pick_and_locate", "travel_times_s"]
+__all__ = ["Location", "EventPicks", "locate", "locate_many", "pick_and_locate",
+           "travel_times_s"]
 
 
 @dataclass
@@ -76,7 +77,8 @@ def travel_times_s(xyz_m, positions_m, wave_speed_m_s):
 
 
 def locate(picks_s, positions_m, wave_speed_m_s, *, free=(True, True, True), fixed=None,
-           region_m=None, n_grid=41, loss="soft_l1", scale_s=1e-6, outlier_s=5e-6):
+           region_m=None, n_grid=41, loss="soft_l1", scale_s=1e-6, outlier_s=5e-6,
+           exact_ok=False):
     """Locate one source from its first-arrival picks.
 
     Parameters
@@ -103,6 +105,9 @@ def locate(picks_s, positions_m, wave_speed_m_s, *, free=(True, True, True), fix
         Residual scale of the robust loss (``f_scale``). [s]
     outlier_s : float
         Residual beyond which a pick is listed as an outlier. [s]
+    exact_ok : bool
+        Accept as many picks as unknowns (no redundancy: no residual, no uncertainty,
+        NaN), e.g. four sensors in 3D.
 
     Returns
     -------
@@ -121,9 +126,9 @@ def locate(picks_s, positions_m, wave_speed_m_s, *, free=(True, True, True), fix
         raise InputError(f"locate: no sensor coordinates for {', '.join(missing[:4])}")
     free = np.asarray(free, bool)
     nfree = int(free.sum())
-    if len(ch) < nfree + 2:
+    if len(ch) < nfree + 1 + int(not exact_ok):
         raise InputError(f"locate: {len(ch)} picks for {nfree} coordinates and the origin "
-                         f"time; need at least {nfree + 2}")
+                         f"time; need at least {nfree + 1 + int(not exact_ok)}")
     t = np.array([picks_s[c] for c in ch], dtype=float)
     pos = np.array([positions_m[c] for c in ch], dtype=float)
     base = np.zeros(3) if fixed is None else np.asarray(fixed, dtype=float).copy()
@@ -156,24 +161,34 @@ def locate(picks_s, positions_m, wave_speed_m_s, *, free=(True, True, True), fix
     def resid(p):
         return resid_all(p)[use]
 
+    def jac(p):
+        # d r / d s = -(s - x_i) / (|s - x_i| v), d r / d t0 = -1 (over scale_s)
+        diff = full(p[:-1])[None, :] - pos[use]
+        dist = np.maximum(np.linalg.norm(diff, axis=1), 1e-12)
+        j = np.empty((int(use.sum()), nfree + 1))
+        j[:, :-1] = -(diff[:, free] / (dist[:, None] * v))
+        j[:, -1] = -1.0
+        return j / scale_s
+
     lo = np.concatenate([box[free, 0], [-np.inf]])
     hi = np.concatenate([box[free, 1], [np.inf]])
     flat_ax = lo[:-1] == hi[:-1]
     hi[:-1][flat_ax] += 1e-12     # a degenerate axis of the box: held (bounds must differ)
-    sol = scipy.optimize.least_squares(resid, np.clip(x0, lo, hi), loss=loss, f_scale=1.0,
-                                       bounds=(lo, hi),
+    sol = scipy.optimize.least_squares(resid, np.clip(x0, lo, hi), jac=jac, loss=loss,
+                                       f_scale=1.0, bounds=(lo, hi),
                                        x_scale=np.concatenate([np.full(nfree, 0.01), [1e-6]]))
     r = resid_all(sol.x) * scale_s
     inl = np.abs(r) <= outlier_s
     if not inl.all() and inl.sum() >= nfree + 2:
         # reject the outliers and refit the rest by plain least squares
         use = inl
-        sol = scipy.optimize.least_squares(resid, sol.x, loss="linear", bounds=(lo, hi),
+        sol = scipy.optimize.least_squares(resid, sol.x, jac=jac, loss="linear",
+                                           bounds=(lo, hi),
                                            x_scale=np.concatenate([np.full(nfree, 0.01),
                                                                    [1e-6]]))
         r = resid_all(sol.x) * scale_s
-    dof = max(1, int(use.sum()) - (nfree + 1))
-    sigma2 = float(np.sum(r[use] ** 2) / dof)
+    dof = int(use.sum()) - (nfree + 1)
+    sigma2 = float(np.sum(r[use] ** 2) / dof) if dof > 0 else float("nan")
     jac = sol.jac * scale_s
     try:
         cov = np.linalg.inv(jac.T @ jac) * sigma2
@@ -296,3 +311,84 @@ def pick_and_locate(stream, positions_m, wave_speed_m_s, *, origin_sample=0,
                           "snr": [snr[c] for c in ids], "noise_rms_V": [noise[c] for c in ids]})
     table["clear"] = table["snr"] >= min_snr
     return EventPicks(table, loc, loc0)
+
+
+def locate_many(picks_s, positions_m, wave_speed_m_s, region_m=None, n_grid=7,
+                iterations=12):
+    """Locate many events at once: vectorised grid start + projected Gauss-Newton.
+
+    The run pipeline's version of `locate` (plain least squares, 3D, kept inside the
+    box): every event of a run in a few array operations instead of one optimiser call
+    each.
+
+    Parameters
+    ----------
+    picks_s : numpy.ndarray
+        ``(n_events, n_sensors)`` arrival times, NaN where a sensor has no pick. [s]
+    positions_m : numpy.ndarray
+        ``(n_sensors, 3)`` sensor coordinates. [m]
+    wave_speed_m_s : float
+        P-wave speed. [m/s]
+    region_m : array_like, optional
+        ``(3, 2)`` box the sources lie in; default the sensors' bounding box. [m]
+    n_grid : int
+        Grid points per axis of the start search. [-]
+    iterations : int
+        Gauss-Newton steps. [-]
+
+    Returns
+    -------
+    dict of numpy.ndarray
+        ``xyz_m`` (n, 3), ``origin_s``, ``residual_rms_s``, ``uncertainty_m`` (n, 3;
+        NaN without redundancy), ``n_picks``; rows with fewer than 4 picks are NaN.
+    """
+    t = np.asarray(picks_s, dtype=float)
+    pos = np.asarray(positions_m, dtype=float)
+    v = float(wave_speed_m_s)
+    n, m = t.shape
+    w = np.isfinite(t)
+    k = w.sum(axis=1)
+    tt = np.where(w, t, 0.0)
+    box = np.column_stack([pos.min(0), pos.max(0)]) if region_m is None else \
+        np.asarray(region_m, dtype=float).reshape(3, 2)
+    axes = [np.linspace(a, b, n_grid if b > a else 1) for a, b in box]
+    g = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, 3)
+    dg = np.linalg.norm(g[:, None, :] - pos[None, :, :], axis=2) / v        # (G, m)
+    xyz = np.full((n, 3), np.nan)
+    t0 = np.full(n, np.nan)
+    ok = k >= 4
+    if ok.any():
+        # best origin per grid point: mean of t - d/v over the picks; cost: residual SS
+        tw, ww = tt[ok], w[ok].astype(float)
+        kk = ww.sum(1)
+        o = ((tw * ww).sum(1)[:, None] - ww @ dg.T) / kk[:, None]          # (n, G)
+        res = (tw[:, None, :] - dg[None] - o[:, :, None]) * ww[:, None, :]
+        best = np.argmin((res ** 2).sum(2), axis=1)
+        s = g[best].copy()
+        t_0 = o[np.arange(len(best)), best]
+        for _ in range(iterations):
+            diff = s[:, None, :] - pos[None]
+            dist = np.maximum(np.linalg.norm(diff, axis=2), 1e-12)
+            r = (tw - t_0[:, None] - dist / v) * ww
+            jac = np.concatenate([diff / (dist[..., None] * v), np.ones(dist.shape)[..., None]],
+                                 axis=2) * ww[..., None]
+            jtj = np.einsum("nij,nik->njk", jac, jac) + np.eye(4) * 1e-30
+            step = np.linalg.solve(jtj, np.einsum("nij,ni->nj", jac, r)[..., None])[..., 0]
+            s = np.clip(s + step[:, :3], box[:, 0], box[:, 1])
+            t_0 = t_0 + step[:, 3]
+        xyz[ok], t0[ok] = s, t_0
+    diff = np.where(ok[:, None, None], xyz[:, None, :] - pos[None], 1.0)
+    dist = np.linalg.norm(diff, axis=2)
+    r = np.where(w, t - t0[:, None] - dist / v, 0.0)
+    dof = k - 4
+    with np.errstate(invalid="ignore", divide="ignore"):
+        rms = np.sqrt((r ** 2).sum(1) / np.maximum(k, 1))
+        sigma2 = np.where(dof > 0, (r ** 2).sum(1) / np.maximum(dof, 1), np.nan)
+        jac = np.concatenate([diff / (dist[..., None] * v), np.ones(dist.shape)[..., None]],
+                             axis=2) * w[..., None]
+        cov = np.linalg.pinv(np.einsum("nij,nik->njk", jac, jac))
+        unc = np.sqrt(np.clip(np.diagonal(cov, axis1=1, axis2=2)[:, :3], 0, None) *
+                      sigma2[:, None])
+    rms[~ok] = np.nan
+    return {"xyz_m": xyz, "origin_s": t0, "residual_rms_s": rms, "uncertainty_m": unc,
+            "n_picks": k}

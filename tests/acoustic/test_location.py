@@ -67,3 +67,48 @@ def test_bad_input_is_refused_with_the_reason():
         locate(p | {"X9": 1e-3}, POS, V)
     with pytest.raises(InputError, match="wave_speed_m_s"):
         locate(p, POS, -1.0)
+
+
+def test_the_pipeline_locates_virtual_lab_events_against_the_true_sources():
+    """Four sensors on the cylinder, the bit face as the search box (side-car)."""
+    import pandas as pd
+
+    from acoustic.analysis import analyse_run
+    from labdata.virtuallab import ae
+    rec, truth = ae.simulate_ae_run(np.random.default_rng(3), 3.0, event_rate_per_s=30)
+    res = analyse_run(rec)
+    e = res.events
+    assert res.summary["located_events"] == int(np.isfinite(e.x_m).sum()) >= 20
+    b, a = truth["bursts"], pd.DataFrame(truth["arrivals"])
+    xyz = np.c_[b["x_mm"], b["y_mm"], b["z_mm"]] * 1e-3
+    err = []
+    for _, ev in e[np.isfinite(e.x_m)].iterrows():
+        aa = a[a.channel == ev.first_channel]
+        j = int(np.argmin(np.abs(aa.arrival_ns - ev.first_arrival_ns)))
+        if abs(aa.arrival_ns.iloc[j] - ev.first_arrival_ns) < 20_000:
+            err.append(np.linalg.norm([ev.x_m, ev.y_m, ev.z_m] - xyz[aa.burst.iloc[j]]))
+    assert len(err) >= 20
+    # picks within ~2 us at 4000 m/s: a few mm
+    assert np.median(err) < 0.005 and np.percentile(err, 90) < 0.010
+    # without a wave speed nothing is located
+    meta = {k: v for k, v in rec.meta.items() if k != "wave_speed_m_s"}
+    assert analyse_run(rec.data, meta).summary["located_events"] == 0
+
+
+def test_locate_many_solves_every_row_and_leaves_short_rows_unlocated():
+    from acoustic.location import locate_many
+    p = np.array(list(POS.values()))
+    rng = np.random.default_rng(1)
+    src = rng.uniform(0.05, 0.25, (40, 3))
+    t = 1e-3 + np.linalg.norm(src[:, None, :] - p[None], axis=2) / V
+    t[5, 3:] = np.nan                                  # 3 picks: not located
+    t[6, 5:] = np.nan                                  # 5 picks: located
+    r = locate_many(t, p, V, n_grid=9)
+    good = np.ones(40, bool)
+    good[5] = False
+    np.testing.assert_allclose(r["xyz_m"][good], src[good], atol=1e-7)
+    np.testing.assert_allclose(r["origin_s"][good], 1e-3, atol=1e-11)
+    assert np.isnan(r["xyz_m"][5]).all() and r["n_picks"][5] == 3
+    # exact picks with redundancy: zero residual and a zero standard error
+    assert np.nanmax(r["residual_rms_s"]) < 1e-12
+    assert np.nanmax(r["uncertainty_m"][good]) < 1e-6
