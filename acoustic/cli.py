@@ -8,6 +8,8 @@ from __future__ import annotations
 
 import argparse
 import math
+
+import numpy as np
 from pathlib import Path
 
 from labdata import jsonio
@@ -60,6 +62,11 @@ JSON output (--json; keys sorted, NaN as null):
                            signal_strength_Vs, ra_s_per_V, average_frequency_Hz,
                            peak_frequency_Hz, spectral_flatness, event,
                            noise, noise_reason, retrigger, clipped, truncated ...
+    event_location         (--locate-event) x_m, y_m, z_m, their *_uncertainty_m,
+                           origin_s (from the record's first sample),
+                           residual_rms_s, n_picks, outliers, first_sample_utc;
+                           with --hits also event_picks (per channel: pick_s,
+                           first_pass_s, predicted_s, snr, clear)
     acquisition_comparison  (Vallen .tradb with its .pridb) bitrock's hits against
                            the acquisition's: pairs, unmatched_acquisition,
                            unmatched_bitrock, median_abs_d_amplitude_dB,
@@ -91,7 +98,60 @@ def _records(path):
     return [rec], []
 
 
-def analyse_paths(paths, config: AEConfig | None = None, hits=False, gain_db=None) -> dict:
+def locate_record(rec, wave_speed_m_s=None, plane_z_m=None) -> dict:
+    """Pick and locate a record that holds one event (`acoustic.location.pick_and_locate`).
+
+    Parameters
+    ----------
+    rec : AEHits
+        One event, one trace per sensor; side-car ``sensor_locations_mm`` and
+        ``pretrigger_s`` (or ``pretrigger_samples``).
+    wave_speed_m_s : float, optional
+        P speed (default the side-car's ``wave_speed_m_s``). [m/s]
+    plane_z_m : float, optional
+        Locate on the plane ``z = plane_z_m`` (a fault; x, y free) instead of in 3D. [m]
+
+    Returns
+    -------
+    dict
+        ``location`` (`acoustic.location.Location.to_dict`), ``picks`` (DataFrame),
+        ``first_sample_utc``.
+
+    Raises
+    ------
+    InputError
+        No sensor coordinates, no wave speed or no pre-trigger in the metadata.
+    """
+    from .location import pick_and_locate
+    from .noise import sensor_positions_m
+    from .stack import utc_iso
+    meta = rec.meta or {}
+    pos = sensor_positions_m(meta, [tr.id for tr in rec.data])
+    v = wave_speed_m_s or meta.get("wave_speed_m_s")
+    if len(pos) < 5 or not v:
+        raise InputError(f"{rec.source}: --locate-event needs sensor_locations_mm in the "
+                         "side-car for at least 5 channels and a wave speed (--wave-speed)")
+    fs = float(rec.data[0].stats.sampling_rate)
+    pre = meta.get("pretrigger_samples")
+    if pre is None and meta.get("pretrigger_s") is not None:
+        pre = int(round(float(meta["pretrigger_s"]) * fs))
+    if pre is None:
+        raise InputError(f"{rec.source}: --locate-event needs pretrigger_s or "
+                         "pretrigger_samples (the samples before the event) in the side-car")
+    free, fixed, region = (True, True, True), None, None
+    if plane_z_m is not None:
+        p = np.array(list(pos.values()))
+        free, fixed = (True, True, False), (0.0, 0.0, float(plane_z_m))
+        region = [[p[:, 0].min(), p[:, 0].max()], [p[:, 1].min(), p[:, 1].max()],
+                  [plane_z_m, plane_z_m]]
+    r = pick_and_locate(rec.data, pos, float(v), origin_sample=int(pre), free=free,
+                        fixed=fixed, region_m=region)
+    return {"location": r.location.to_dict(), "picks": r.picks,
+            "first_sample_utc": utc_iso(int(rec.data[0].stats.starttime.ns))}
+
+
+def analyse_paths(paths, config: AEConfig | None = None, hits=False, gain_db=None,
+                  locate_event=False, plane_z_m=None) -> dict:
     """Analyse every AE record in ``paths`` (files or folders).
 
     Parameters
@@ -121,6 +181,13 @@ def analyse_paths(paths, config: AEConfig | None = None, hits=False, gain_db=Non
             results.append(res)
             d = res.to_dict(hits=hits)
             d["source"] = rec.source
+            if locate_event:
+                loc = locate_record(rec, config.wave_speed_m_s if config else None,
+                                    plane_z_m)
+                d["event_location"] = loc["location"]
+                d["event_location"]["first_sample_utc"] = loc["first_sample_utc"]
+                if hits:
+                    d["event_picks"] = loc["picks"]
             pri = (rec.meta or {}).get("vallen_pridb")
             if pri:
                 from labdata.io.vallen import read_vallen_hits
@@ -147,7 +214,9 @@ def _handler(args) -> int:
                    noise_rejection=not args.keep_noise, wave_speed_m_s=args.wave_speed)
     if args.gain_db is not None and not math.isfinite(args.gain_db):
         raise InputError(f"--gain-db: expected a finite gain in dB, got {args.gain_db!r}")
-    out = analyse_paths(args.paths, cfg, hits=args.hits, gain_db=args.gain_db)
+    out = analyse_paths(args.paths, cfg, hits=args.hits, gain_db=args.gain_db,
+                        locate_event=args.locate_event,
+                        plane_z_m=None if args.plane_z_mm is None else args.plane_z_mm * 1e-3)
     out.pop("results")
     if args.json:
         print(jsonio.dumps(out))
@@ -170,6 +239,11 @@ def _handler(args) -> int:
             for h in r["hits"].to_dict(orient="records"):
                 print("   " + "  ".join(f"{c}={h[c]:.9g}" if isinstance(h[c], float)
                                         else f"{c}={h[c]}" for c in cols))
+        loc = r.get("event_location")
+        if loc:
+            print(f"   event located at x = {loc['x_m']:.4f} +- {loc['x_uncertainty_m']:.4f} m, "
+                  f"y = {loc['y_m']:.4f} m, z = {loc['z_m']:.4f} m from {loc['n_picks']} "
+                  f"picks (rms {loc['residual_rms_s'] * 1e6:.2f} us)")
         c = r.get("acquisition_comparison")
         if c:
             print(f"   vs the acquisition's hits ({c['pairs']} pairs, "
@@ -209,6 +283,13 @@ def register(subparsers) -> None:
     p.add_argument("--wave-speed", type=float, default=None, metavar="M_PER_S",
                    help="wave speed [m/s] for the noise test's smallest physical arrival "
                         "spread (default: the side-car's wave_speed_m_s)")
+    p.add_argument("--locate-event", action="store_true",
+                   help="each file holds one event (a window cut around it, with "
+                        "sensor_locations_mm and pretrigger_s in the side-car): pick its P "
+                        "arrivals (causal high-pass, AIC) and locate it")
+    p.add_argument("--plane-z-mm", type=float, default=None, metavar="Z_MM",
+                   help="with --locate-event: locate on the plane z = Z_MM (a fault), x and "
+                        "y free")
     p.add_argument("--gain-db", type=float, default=None, metavar="DB",
                    help="preamp gain [dB] for every run, overriding the side-car; without "
                         "one the run is analysed at the recorded volts (QC warning)")

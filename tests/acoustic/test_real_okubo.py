@@ -149,3 +149,25 @@ def test_located_x_against_the_catalogue(located):
     # where it is good, the reported uncertainty covers the error (3 sigma + 2 mm)
     good = dx <= 0.050
     assert np.all(dx[good] <= 3 * unc[good] + 0.002)
+
+
+def test_bitrock_acoustic_locate_event_on_the_fault_plane(tmp_path):
+    import json
+    f = _events()[0]                                    # gouge event 4: X = 1.7475 m
+    r = _cli("acoustic", "--json", "--hits", "--locate-event", "--wave-speed", "6200",
+             "--plane-z-mm", "0", str(f))
+    assert r.returncode == 0, r.stderr
+    run = json.loads(r.stdout)["runs"][0]
+    loc = run["event_location"]
+    assert abs(loc["x_m"] - 1.7475) <= 0.050 and loc["z_m"] == 0.0
+    assert loc["n_picks"] >= 5 and loc["x_uncertainty_m"] < 0.02
+    assert loc["first_sample_utc"].startswith("2023-05-29T00:00:42.4746")
+    assert len(run["event_picks"]) == 32
+    # a record without enough sensor coordinates: a clear error, no traceback
+    from labdata.io import write_ae
+    from labdata.virtuallab import ae
+    rec, _ = ae.simulate_ae_run(np.random.default_rng(1), 0.2, event_rate_per_s=20)
+    write_ae(rec, tmp_path / "v.mseed")
+    r = _cli("acoustic", "--locate-event", str(tmp_path / "v.mseed"))
+    assert r.returncode == 2 and "--locate-event needs sensor_locations_mm" in r.stderr
+    assert "Traceback" not in r.stderr
