@@ -10,7 +10,8 @@ from .content import Section
 
 TITLE = "Acoustic emission"
 
-_SHOWN = ["run", "compliance", "wob_kN", "rop_m_per_h", "records", "hits", "events",
+_SHOWN = ["run", "compliance", "wob_kN", "rop_m_per_h", "records", "hits", "noise_hits",
+          "events",
           "event_rate_per_s", "event_rate_censored", "mean_energy_V2s", "median_energy_V2s",
           "b_value", "b_value_error", "qc_codes", "source"]
 
@@ -77,6 +78,12 @@ def build(ctx) -> Section:
         s.gap("no AE run could be analysed (see the table above)")
         return s
     summary = summary_table(results)
+    n_noise = int(summary["noise_hits"].sum()) if "noise_hits" in summary else 0
+    s.text(f"Electrical transients (every channel within less than the smallest physical "
+           f"arrival spread, or a flat spectrum) are marked noise and left out of the rates, "
+           f"energies and b-values: {n_noise} of {int(summary['hits'].sum())} hits. Hit and "
+           f"event times are run-relative (arrival_s) and absolute (arrival_utc, from each "
+           f"run's time_origin_utc).")
     if "source" in summary:
         summary["source"] = [ctx.rel(p) for p in summary["source"]]
     if "qc_codes" in summary:
