@@ -4,7 +4,8 @@ The thesis plotted average event energy against WOB and ROP and event rate
 against the compliance setting. `join_drilloff` joins the per-run AE summary
 (`acoustic.analysis.summary_table`) to a table of drill-off runs (one row per
 run, or per WOB step with a ``run`` column; e.g. the drill-off package's step
-summaries) on the run id; `fit_ae_vs_drilling` fits, with statsmodels' formula
+summaries) on the run id, and `join_by_time` counts the AE events of each drill-off step in
+absolute time windows where both sides have clocks; `fit_ae_vs_drilling` fits, with statsmodels' formula
 API, ordinary least squares of
 
 - ``mean_energy_V2s ~ wob_kN + rop_m_per_h`` (energy vs WOB and ROP), and
@@ -24,8 +25,8 @@ import statsmodels.formula.api as smf
 
 from labdata.errors import InputError
 
-__all__ = ["join_drilloff", "fit_ae_vs_drilling", "AEDrillingFit", "ENERGY_FORMULA",
-           "RATE_FORMULA"]
+__all__ = ["join_drilloff", "join_by_time", "fit_ae_vs_drilling", "AEDrillingFit",
+           "ENERGY_FORMULA", "RATE_FORMULA"]
 
 ENERGY_FORMULA = "mean_energy_V2s ~ wob_kN + rop_m_per_h"
 RATE_FORMULA = "event_rate_per_s ~ C(compliance) + wob_kN"
@@ -81,6 +82,66 @@ def join_drilloff(ae_summary: pd.DataFrame, drilloff: pd.DataFrame, on="run") ->
                          f"({', '.join(a[on].head(4))}...) and the drill-off runs "
                          f"({', '.join(d[on].head(4))}...)")
     return out
+
+
+def join_by_time(events: pd.DataFrame, steps: pd.DataFrame, steps_origin_ns=None,
+                 exclude_noise=True) -> pd.DataFrame:
+    """AE events per drill-off step by absolute time windows (both sides with clocks).
+
+    Parameters
+    ----------
+    events : pandas.DataFrame
+        AE events with ``first_arrival_abs_ns`` (ns since 1970, UTC; from
+        `acoustic.analysis.analyse_run`), ``energy_V2s`` and optionally ``noise``,
+        ``clipped``.
+    steps : pandas.DataFrame
+        Drill-off steps or intervals: ``start_ns``/``end_ns`` (absolute), or
+        ``t_start_s``/``t_end_s`` on a clock whose zero is ``steps_origin_ns``.
+    steps_origin_ns : int, optional
+        Absolute time of the steps' zero (ns since 1970, UTC). [ns]
+    exclude_noise : bool
+        Leave events marked ``noise`` out.
+
+    Returns
+    -------
+    pandas.DataFrame
+        ``steps`` with ``start_ns``, ``end_ns``, ``ae_events`` (first arrival in
+        ``[start, end)``), ``ae_event_rate_per_s`` and ``ae_mean_energy_V2s`` (clipped
+        events left out; NaN without events).
+
+    Raises
+    ------
+    InputError
+        Steps without absolute times and no ``steps_origin_ns``, events without
+        ``first_arrival_abs_ns``, a window whose end is not after its start.
+    """
+    if "first_arrival_abs_ns" not in events:
+        raise InputError("join_by_time: the AE events have no first_arrival_abs_ns column "
+                         "(absolute times come from acoustic.analysis.analyse_run)")
+    st = steps.copy()
+    if not {"start_ns", "end_ns"} <= set(st.columns):
+        if steps_origin_ns is None or not {"t_start_s", "t_end_s"} <= set(st.columns):
+            raise InputError("join_by_time: the steps need start_ns/end_ns (absolute) or "
+                             "t_start_s/t_end_s with steps_origin_ns (their clock's zero)")
+        st["start_ns"] = int(steps_origin_ns) + np.rint(st["t_start_s"] * 1e9).astype(np.int64)
+        st["end_ns"] = int(steps_origin_ns) + np.rint(st["t_end_s"] * 1e9).astype(np.int64)
+    if (st["end_ns"] <= st["start_ns"]).any():
+        i = int(np.flatnonzero((st["end_ns"] <= st["start_ns"]).to_numpy())[0])
+        raise InputError(f"join_by_time: step row {i} ends before it starts")
+    ev = events
+    if exclude_noise and "noise" in ev:
+        ev = ev[~ev["noise"].astype(bool)]
+    t = ev["first_arrival_abs_ns"].to_numpy(dtype=np.int64)
+    e = ev["energy_V2s"].to_numpy(dtype=float)
+    ok = ~ev["clipped"].to_numpy(bool) if "clipped" in ev else np.ones(len(ev), bool)
+    n, rate, mean_e = [], [], []
+    for a, b in zip(st["start_ns"], st["end_ns"]):
+        sel = (t >= a) & (t < b)
+        n.append(int(sel.sum()))
+        rate.append(sel.sum() / ((b - a) * 1e-9))
+        mean_e.append(float(e[sel & ok].mean()) if (sel & ok).any() else np.nan)
+    st["ae_events"], st["ae_event_rate_per_s"], st["ae_mean_energy_V2s"] = n, rate, mean_e
+    return st
 
 
 @dataclass

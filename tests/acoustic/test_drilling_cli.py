@@ -149,3 +149,31 @@ def test_thesis_campaign_reproduces_the_thesis_trends():
                            drop_censored=False).rate
     for c in ("medium", "strong"):
         assert r.params[f"C(compliance, Treatment('rigid'))[T.{c}]"] > 0
+
+
+def test_join_by_time_counts_events_in_absolute_windows():
+    import numpy as np
+    import pandas as pd
+    import pytest
+
+    from acoustic.drilling import join_by_time
+    from labdata.errors import InputError
+    t0 = 1_401_699_600 * 10 ** 9
+    ev = pd.DataFrame({"first_arrival_abs_ns": t0 + np.array([0, 5, 999_999_999, 10 ** 9,
+                                                              2 * 10 ** 9 + 1]),
+                       "energy_V2s": [1.0, 3.0, 5.0, 7.0, 9.0],
+                       "noise": [False, False, False, False, True],
+                       "clipped": [False, False, True, False, False]})
+    steps = pd.DataFrame({"step": [0, 1, 2], "t_start_s": [0.0, 1.0, 2.0],
+                          "t_end_s": [1.0, 2.0, 2.5]})
+    out = join_by_time(ev, steps, steps_origin_ns=t0)
+    # [0, 1 s): 0, 5 ns, 999,999,999 ns; [1, 2 s): 1 s; [2, 2.5 s): one noise event only
+    assert out["ae_events"].tolist() == [3, 1, 0]
+    assert out["ae_event_rate_per_s"].tolist() == [3.0, 1.0, 0.0]
+    assert out["ae_mean_energy_V2s"].iloc[0] == 2.0          # the clipped one left out
+    assert np.isnan(out["ae_mean_energy_V2s"].iloc[2])
+    assert join_by_time(ev, steps, t0, exclude_noise=False)["ae_events"].tolist() == [3, 1, 1]
+    with pytest.raises(InputError, match="steps_origin_ns"):
+        join_by_time(ev, steps)
+    with pytest.raises(InputError, match="first_arrival_abs_ns"):
+        join_by_time(ev.drop(columns="first_arrival_abs_ns"), steps, t0)
