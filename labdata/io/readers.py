@@ -44,7 +44,9 @@ AE_SUFFIXES = (".mseed", ".miniseed", ".msd", ".sac", ".segy", ".sgy", ".su", ".
                ".seg2")
 NATIVE = {".lvm": "actuator", ".tdms": "actuator", ".las": "drilloff", ".xlsx": "sieve",
           ".xlsm": "sieve"}
-KNOWN_SUFFIXES = TEXT_SUFFIXES + MAT_SUFFIXES + tuple(NATIVE) + AE_SUFFIXES
+VALLEN_SUFFIXES = (".tradb", ".pridb")   # Vallen AE databases (labdata.io.vallen)
+# a folder's .pridb is read with its .tradb partner, not on its own
+KNOWN_SUFFIXES = TEXT_SUFFIXES + MAT_SUFFIXES + tuple(NATIVE) + AE_SUFFIXES + (".tradb",)
 
 
 def _suffix(source) -> str:
@@ -174,6 +176,8 @@ def detect_kind(path, profile=None) -> str:
     sfx = p.suffix.lower()
     if sfx in NATIVE:
         return NATIVE[sfx]
+    if sfx in VALLEN_SUFFIXES:
+        return "ae"
     if sfx in TEXT_SUFFIXES:
         return _text_kind(p)
     head = _head(p)
@@ -232,6 +236,9 @@ def load(path, qc: bool = True, profile=None):
         if Path(path).suffix.lower() in MAT_SUFFIXES:
             return read_mat(path, qc=qc)
         kind = detect_kind(path, profile=False)
+        if kind == "ae" and _suffix(path) in VALLEN_SUFFIXES:
+            from .vallen import read_vallen
+            return read_vallen(path, qc=qc)
         if kind == "ae":
             return read_ae(path, qc=qc)
         return _READERS[kind](path, qc=qc, profile=False)
