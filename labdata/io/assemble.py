@@ -25,6 +25,12 @@ from .metavalues import as_number
 from .naming import (KIND_META, KIND_QUANTITIES, canonical_meta_key, parse_meta_key,
                      parse_name)
 
+# pandas < 3 parses floats with a fast converter that can miss the nearest double by an
+# ulp (1.0000600221078457 read as ...455 with pandas 2.1); "round_trip" is exact. pandas
+# 3 is exact by default and deprecates the argument. Pass ``**EXACT_FLOATS`` to read_csv.
+EXACT_FLOATS = ({} if int(pd.__version__.split(".")[0]) >= 3
+                else {"float_precision": "round_trip"})
+
 __all__ = ["LOADER_VERSION", "RECORD_TYPES", "UnitFormatError", "read_source", "sha256_hex",
            "canonical_frame", "canonical_meta", "build_record", "RATE_TOLERANCE"]
 

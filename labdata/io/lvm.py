@@ -29,7 +29,7 @@ import pandas as pd
 
 from ..errors import FormatError, InputError
 from ..jsonio import to_jsonable
-from .assemble import build_record, read_source, text_of
+from .assemble import EXACT_FLOATS, build_record, read_source, text_of
 from .naming import channel_quantity, check_units_map, parse_name
 from .textformat import _check_short_rows, out_frame
 
@@ -216,6 +216,7 @@ def _segment(body, ch, sep, dec, path, first_line, x_cols):
             # that is lost data, so it is an error here
             warnings.simplefilter("error", pd.errors.ParserWarning)
             df = pd.read_csv(io.StringIO(data), sep=sep, decimal=dec, engine="c",
+                             **EXACT_FLOATS,
                              header=0 if has_names else None, names=names, na_values=[""],
                              keep_default_na=False, index_col=False, low_memory=False)
     except pd.errors.ParserWarning:

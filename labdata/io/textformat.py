@@ -33,7 +33,7 @@ from dataclasses import dataclass
 import pandas as pd
 
 from ..errors import FormatError, InputError
-from .assemble import build_record, read_source, text_of
+from .assemble import EXACT_FLOATS, build_record, read_source, text_of
 from .metavalues import format_value
 from .naming import check_units_map, output_column, output_meta_key
 
@@ -265,9 +265,16 @@ def read_table(text: str, path: str, *, delimiter=None, decimal=None, header=Tru
     if trailing:  # every data row ends with one empty field more than the header names
         lines = lines[:n_before] + [_drop_trailing(ln, sep) for ln in lines[n_before:]]
         body = "\n".join(lines)
+    if sep == "whitespace" and decimal == ",":
+        # pandas < 2.2 splits fields at a decimal comma under sep=r"\s+"; the file holds
+        # one decimal mark (checked above), so the commas are decimal marks: make them '.'
+        body, parse_decimal = body.replace(",", "."), "."
+    else:
+        parse_decimal = decimal
     try:
         df = pd.read_csv(io.StringIO(body), sep=r"\s+" if sep == "whitespace" else sep,
-                         engine="c", header=0 if header else None, decimal=decimal,
+                         engine="c", header=0 if header else None, decimal=parse_decimal,
+                         **EXACT_FLOATS,
                          skiprows=list(range(1, 1 + skip_after_header)) if header else None,
                          na_values=NA_VALUES, keep_default_na=False, skipinitialspace=True,
                          dtype=None, low_memory=False)
