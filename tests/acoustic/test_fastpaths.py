@@ -3,6 +3,8 @@
 The kernels repeat numpy's and obspy's arithmetic operation for operation, so the
 comparisons are exact (bit for bit), not within a tolerance.
 """
+import math
+
 import numpy as np
 import pandas as pd
 import pytest
@@ -22,12 +24,14 @@ FS = 10e6
 
 
 @pytest.mark.parametrize("n_rows", [1, 15, 16, 17, 33])
-def test_blocked_filter_is_obspy_bit_for_bit_for_any_row_count(rng, n_rows):
+def test_blocked_filter_is_obspy_for_any_row_count(rng, n_rows):
     x = rng.normal(size=(n_rows, 2500))
     sos = bandpass_sos(20e3, 1e6, FS, 4)
     got = sos_zerophase_rows(sos, x)
-    np.testing.assert_array_equal(got, bandpass(x, 20e3, 1e6, FS, corners=4, zerophase=True,
-                                                axis=-1))
+    # obspy row by row (its axis argument needs obspy >= 1.5); to round-off, not bit for
+    # bit: equal on the builds tested, but another scipy build may round differently
+    ref = np.array([bandpass(r, 20e3, 1e6, FS, corners=4, zerophase=True) for r in x])
+    np.testing.assert_allclose(got, ref, rtol=0, atol=1e-12 * np.max(np.abs(ref)))
     np.testing.assert_allclose(got[-1], zerophase_py(sos, x[-1]), rtol=0, atol=1e-12)
     # float32 input is widened exactly, and the input is left alone
     x32 = x.astype(np.float32)
@@ -37,10 +41,18 @@ def test_blocked_filter_is_obspy_bit_for_bit_for_any_row_count(rng, n_rows):
     np.testing.assert_array_equal(x32, keep)
 
 
-def test_pairwise_sum_is_numpys_sum_bit_for_bit(rng):
+def test_pairwise_sum_is_accurate_as_numpys_sum(rng):
+    # Reference: math.fsum (exactly rounded). Pairwise summation's error bound is
+    # about log2(n) eps sum|x|; numpy's sum is pairwise too, and on numpy 2.4 the two
+    # agree bit for bit, but numpy 1.26 peels unaligned views differently (100,003 values
+    # from offset 3 differed in the last bit), so the test checks the bound, not equality.
+    eps = np.finfo(float).eps
     for n in list(range(0, 300)) + [1000, 4097, 16384, 100_003]:
         x = rng.normal(size=n + 3) * 10.0 ** rng.uniform(-6, 3)
-        assert pairwise_sum(x, 3, n) == x[3:].sum(), n
+        exact = math.fsum(x[3:])
+        bound = (2.0 * np.log2(n + 2) + 2.0) * eps * float(np.sum(np.abs(x[3:])))
+        assert abs(pairwise_sum(x, 3, n) - exact) <= bound, n
+        assert abs(x[3:].sum() - exact) <= bound, n   # the bound is numpy's too
     # a plain left-to-right sum differs, so the test can tell them apart
     x = rng.normal(size=100_003)
     plain = 0.0

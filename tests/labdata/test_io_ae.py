@@ -82,9 +82,16 @@ def test_other_obspy_formats_detected(tmp_path, rng, fmt, rate):
 
 @pytest.mark.filterwarnings("ignore:divide by zero")
 def test_sac_at_10_mhz_is_refused_not_zero_rate(tmp_path, rng):
+    import obspy
     tr = _hits(rng, nhits=1).data[0]
     p = tmp_path / "hf.sac"
     tr.write(str(p), format="SAC")
+    if tuple(int(v) for v in obspy.__version__.split(".")[:2]) < (1, 5):
+        # obspy 1.4 reads SAC's float32 delta back as 1.0000000117e-07 s: a valid rate,
+        # off by float32 rounding only (obspy 1.5 gives 0 Hz with a warning)
+        rec = read_ae(p)
+        assert rec.data[0].stats.sampling_rate == pytest.approx(1e7, rel=1e-7)
+        return
     with pytest.warns(UserWarning), pytest.raises(FormatError, match=r"hf\.sac, channel "
                                                   r"'AE\.S1\.\.HHZ': sampling rate 0\.0 Hz"):
         read_ae(p)
