@@ -99,7 +99,9 @@ class RecordAnalysis:
                   "mean_force_kN": c.mean_force_kN, "cycles": c.n_cycles,
                   "ramp_up_cycles": c.dropped_cycles.get("ramp_up", 0),
                   "ramp_down_cycles": c.dropped_cycles.get("ramp_down", 0),
-                  "sample_rate_hz": c.sample_rate_hz})
+                  # the record's rate; the estimators ran on the decimated signal
+                  "sample_rate_hz": c.sample_rate_hz * c.decimation,
+                  "analysis_rate_hz": c.sample_rate_hz})
         h = self._headline()
         r["stiffness_kN_mm"] = h.stiffness_kN_mm
         r["damping_Ns_mm"] = h.damping_Ns_mm

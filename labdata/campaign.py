@@ -118,9 +118,10 @@ def load_campaign(folder, strict: bool = False, qc: bool = True) -> Campaign:
         raise InputError(f"load_campaign: {str(folder)!r} is not a folder")
     camp = Campaign(folder=str(root))
     rows = []
+    from .io.profile import ignored_by
     for p in sorted(q for q in root.rglob("*") if q.is_file()):
         cand = _is_candidate(p)
-        if not cand:
+        if not cand or ignored_by(p) is not None:   # a profile's ``ignore`` globs
             camp.skipped.append(str(p))
             continue
         try:

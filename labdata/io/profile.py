@@ -36,6 +36,11 @@ Example (the UTFSM MR-damper tests: headerless t, x, v, F; conditions in the nam
     [files.meta]                    # fixed metadata
     element = "MR damper"
 
+Top-level keys (`TOP_KEYS`): ``version`` (1), ``description``, ``[defaults]`` (entry
+keys merged into every entry), ``[[files]]`` (the entries) and ``ignore`` (a list of
+file-name globs for files in the folder that are not records, e.g. a parameter file:
+a folder read skips them).
+
 Keys of an entry (`ENTRY_KEYS`):
 
 ``columns``
@@ -100,10 +105,10 @@ from ..errors import FormatError, UnitError
 __all__ = ["PROFILE_NAME", "ENTRY_KEYS", "FormatProfile", "FileEntry", "NamePattern",
            "load_profile", "find_profile", "profile_for", "entry_for", "use_profile",
            "active_profile", "read_with_entry", "finish_record", "ACTUATOR_OPTIONAL_META",
-           "ProfileError", "parse_profile", "SELF_DESCRIBING"]
+           "ProfileError", "parse_profile", "SELF_DESCRIBING", "ignored_by"]
 
 PROFILE_NAME = "bitrock-format.toml"
-TOP_KEYS = ("version", "description", "defaults", "files")
+TOP_KEYS = ("version", "description", "defaults", "files", "ignore")
 ENTRY_KEYS = ("name", "description", "glob", "kind", "format", "delimiter", "decimal",
               "header", "skip_rows", "skip_after_header", "name_pattern", "columns", "meta",
               "meta_variables")
@@ -262,10 +267,18 @@ class FormatProfile:
     sha256: str
     entries: list
     description: str | None = None
+    ignore: tuple = ()
 
     def entry_for(self, path) -> FileEntry | None:
         """The first entry whose glob matches ``path``'s name, else None."""
         return next((e for e in self.entries if e.matches(path)), None)
+
+    def ignores(self, path) -> bool:
+        """True when ``path``'s name matches one of the top-level ``ignore`` globs (a
+        file in the data folder that is not a record: a parameter file, a notebook)."""
+        p = PurePath(str(path))
+        return any(("/" in g and p.match(g)) or fnmatch.fnmatchcase(p.name, g)
+                   for g in self.ignore)
 
 
 def _err(profile, entry_label, problem):
@@ -508,7 +521,11 @@ def parse_profile(raw: bytes, path: str = "<profile>") -> FormatProfile:
     sha = hashlib.sha256(raw).hexdigest()
     entries = [_entry(f, defaults, i + 1, path, sha) for i, f in enumerate(files)]
     desc = doc.get("description")
-    return FormatProfile(path, sha, entries, desc if isinstance(desc, str) else None)
+    ignore = doc.get("ignore", [])
+    if not isinstance(ignore, list) or not all(isinstance(g, str) and g for g in ignore):
+        raise _err(path, None, f"ignore must be a list of file-name globs, got {ignore!r}")
+    return FormatProfile(path, sha, entries, desc if isinstance(desc, str) else None,
+                         tuple(ignore))
 
 
 def as_profile(profile) -> FormatProfile:
@@ -572,6 +589,13 @@ def profile_for(source, profile=None) -> FormatProfile | None:
         found = find_profile(source)
         return load_profile(found) if found else None
     return None
+
+
+def ignored_by(path, profile=None) -> FormatProfile | None:
+    """The profile whose top-level ``ignore`` globs match ``path`` (a folder's file that
+    is not a record), else None; ``profile`` as in `profile_for`."""
+    prof = profile_for(path, profile)
+    return prof if prof is not None and prof.ignores(path) else None
 
 
 def entry_for(source, profile=None) -> FileEntry | None:

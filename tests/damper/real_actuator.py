@@ -1,10 +1,9 @@
 """Loaders of the measured MR-damper tests in ../shared/real/actuator for the damper tests.
 
-The labdata column maps for these headerless files are another piece of work; here the files
-are read directly: UTFSM ``{amp}mm{freq}Hz{I}A.txt`` (``0x25`` = 0.25) with `numpy.loadtxt`
-(t [s], x [mm], v [mm/s], F [N]); UTFPR ``.mat`` with `scipy.io.loadmat` (``Tout`` s, ``dist``
-mm, ``forc`` N), and the UTFPR test list, frequencies and Dahl parameters from ``Ensaios.ods``
-(`pandas.read_excel`, engine odf). Sources: DanielMaurelE/vRTHS_AMBC_MRdamper (MIT, data by
+The records are read through the shipped format profiles (`labdata.io.profile`): UTFSM
+``{amp}mm{freq}Hz{I}A.txt`` (``0x25`` = 0.25; t [s], x [mm], v [mm/s], F [N]) and UTFPR
+``.mat`` (``Tout`` s, ``dist`` mm, ``forc`` N); the UTFPR test list, frequencies and Dahl
+parameters come from ``Ensaios.ods`` (`pandas.read_excel`, engine odf). Sources: DanielMaurelE/vRTHS_AMBC_MRdamper (MIT, data by
 M. Quiroz, UTFSM) and labcontrol-data/mr-damper (MIT, UTFPR Labcontrol, Zenodo 4445334).
 """
 from __future__ import annotations
@@ -12,40 +11,25 @@ from __future__ import annotations
 import re
 from pathlib import Path
 
-import numpy as np
 import pandas as pd
 
+from labdata.io import read_actuator
 from labdata.records import ActuatorRecord
 
-UTFSM_NAME = re.compile(r"^(?P<amp>[0-9x]+)mm(?P<freq>[0-9x]+)Hz(?P<cur>[0-9x]+)A\.txt$")
-
-
-def _num(text):
-    return float(text.replace("0x", "0.").replace(",", "."))
+PROFILES = Path(__file__).resolve().parents[2] / "examples" / "real" / "profiles"
 
 
 def utfsm_record(path: Path) -> ActuatorRecord:
-    """One UTFSM test; metadata (amplitude, frequency, current) from the file name only."""
-    m = UTFSM_NAME.match(path.name)
-    d = np.loadtxt(path)
-    data = pd.DataFrame({"time_s": d[:, 0], "displacement_mm": d[:, 1],
-                         "velocity_mm_s": d[:, 2], "force_kN": d[:, 3] * 1e-3})
-    meta = {"record": path.stem, "amplitude_mm": _num(m["amp"]),
-            "frequency_hz": _num(m["freq"]), "current_a": _num(m["cur"])}
-    return ActuatorRecord(data=data, meta=meta, source=str(path),
-                          provenance={"format": "utfsm-txt (test loader)"})
+    """One UTFSM test, read as a user reads it: through the shipped format profile
+    (``examples/real/profiles/utfsm.toml``; amplitude, frequency and current from the file
+    name only)."""
+    return read_actuator(path, profile=PROFILES / "utfsm.toml")
 
 
 def utfpr_record(path: Path) -> ActuatorRecord:
-    """One UTFPR test; no frequency, amplitude or preload in the file (the stored ``f`` is a
-    placeholder)."""
-    from scipy.io import loadmat
-    m = loadmat(path)
-    data = pd.DataFrame({"time_s": np.ravel(m["Tout"]).astype(float),
-                         "displacement_mm": np.ravel(m["dist"]).astype(float),
-                         "force_kN": np.ravel(m["forc"]).astype(float) * 1e-3})
-    return ActuatorRecord(data=data, meta={"record": path.stem}, source=str(path),
-                          provenance={"format": "utfpr-mat (test loader)"})
+    """One UTFPR test through ``examples/real/profiles/utfpr.toml``; no frequency,
+    amplitude or preload in the file (the stored ``f`` is a placeholder)."""
+    return read_actuator(path, profile=PROFILES / "utfpr.toml")
 
 
 def _first_number(text):
