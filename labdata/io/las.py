@@ -49,7 +49,9 @@ Rig files are read as they come:
   quantity that cannot be negative there (`NONNEGATIVE`: WOB, torque, rpm, ROP, flow,
   SPP, ECD; a -24 kkgf SWOB is a hook-load offset, not a pull on the bit) is masked
   (NaN), never averaged in, and counted in a QC warning ``masked_values``; the raw
-  values and rows are kept in ``provenance["masked"]``. A time log keeps its negative
+  values and rows are kept in ``provenance["masked"]`` (and the NULL count of every
+  curve that has one in ``provenance["nulls"]``; `mask_values` applies the same rules
+  to a table read elsewhere). A time log keeps its negative
   values: off bottom a zero load reads +- noise (QC ``negative_wob`` flags an offset).
 
 Metadata are the ``~Parameter`` items plus the non-standard ``~Well`` items, keyed
@@ -77,7 +79,7 @@ from .naming import check_units_map, parse_name
 from .textformat import out_frame, out_meta
 
 __all__ = ["read_las", "write_las", "is_las", "MNEMONICS", "LAS_UNITS", "WRITE_MNEMONICS",
-           "SENTINELS", "MNEMONIC_UNITS"]
+           "SENTINELS", "MNEMONIC_UNITS", "mask_values"]
 
 MNEMONICS = {
     "time": ("TIME", "ETIM"),
@@ -182,6 +184,10 @@ def _mask(raw, q, null):
     return x, info
 
 
+# The same masking for a depth-indexed table read elsewhere (reports.validation.fieldlog).
+mask_values = _mask
+
+
 def read_las(source, qc: bool = True):
     """Read a drill-off log from a LAS 2.0 file (see module doc).
 
@@ -220,6 +226,7 @@ def read_las(source, qc: bool = True):
                 chosen[q] = present.index(mn)
                 break
     cols, taken, names, masked, quantity_of, unit_of = {}, {}, {}, {}, {}, {}
+    nulls = {}  # mnemonic -> number of NULL (NaN) values as read
     for ci, curve in enumerate(las.curves):
         mn = present[ci]
         q = _MNEMONIC_TO_Q.get(mn)
@@ -268,6 +275,8 @@ def read_las(source, qc: bool = True):
             # WOB or torque is impossible; a time log's zero load off bottom reads +-noise
             q = quantity_of[name] if required is not None else None
             cols[name], info = _mask(values, q, null)
+            if info["null"]:
+                nulls[names[name]] = info["null"]
             if len(info) > 1:
                 masked[names[name]] = dict(info, unit=unit_of[name])
     df = pd.DataFrame(cols)
@@ -295,6 +304,8 @@ def read_las(source, qc: bool = True):
                                      for i, t, r in skipped]
     if masked:
         prov["masked"] = masked
+    if nulls:
+        prov["nulls"] = nulls
     rec = build_record("drilloff", df, meta, path, "las", raw, extra_provenance=prov, qc=qc,
                        required=required)
     colmap = rec.provenance["column_map"]

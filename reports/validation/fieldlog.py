@@ -4,10 +4,12 @@ A field (MWD / surface) log has one row per depth step (0.15 m on the Volve F-14
 logs) and no runs or steps. `depth_log_table` turns it into intervals the loop can
 use:
 
-1. masking, reported per curve and never silent: the file's null value and
-   sentinels (-999.25, -9999), non-finite values, and physically impossible
-   negatives of weight on bit, torque, rotary speed, flow and ROP (a surface WOB
-   of -24 kkgf is a hook-load calibration artefact, not a weight);
+1. masking, by the lab reader's rules (`labdata.io.read_las`), reported per curve
+   and never silent: the file's NULL value and non-finite values, the sentinels
+   (-999.25, -9999), and the physically impossible negatives of the quantities in
+   `labdata.nomenclature.NONNEGATIVE` (weight on bit, torque, rotary speed, ROP,
+   flow, SPP, ECD: a surface WOB of -24 kkgf is a hook-load calibration artefact,
+   not a weight); a zero ROP, which the log-ROP model cannot take, is masked too;
 2. intervals of ``interval_m`` (default 5 m): the median of each curve over its
    valid rows; an interval with fewer than half of its rows valid in ROP, WOB or
    rpm is dropped and counted;
@@ -22,16 +24,22 @@ use:
 (no UCS and no bit size in the file: a uniform value only rescales the fitted
 constant; rated rpm = the surface rpm; a rigid string), the physical candidates
 that apply and a generic candidate for every other curve (flow, standpipe
-pressure, ECD, downhole rpm, stick-slip and shock indicators, gamma ray, annular
-pressure and temperature). Torque and the ROP curves are responses, not causes,
+pressure, ECD, downhole rpm, stick-slip and shock indicators, gamma ray, pump
+stroke rates, annulus pressure and temperature). Torque and the ROP curves are responses, not causes,
 and are never candidates. Outlying intervals (final held-out residual beyond 3.5
 robust standard deviations) are listed in the report, not removed.
 
-`read_depth_log` reads a CSV (``depth_m`` or ``depth_<unit>`` and curves named
-``<quantity>_<unit>``) or a LAS 2.0 file with lasio; LAS mnemonics are mapped by
-`FIELD_MNEMONICS` (Volve: ROP5 m/h, SWOB kkgf, TQA kN m, RPM, TFLO L/min, SPPA bar,
-ECD g/cm3, CRPM_RT, STICK_RT, SHK*, GR...) and units by `LAS_UNIT_SYMBOLS`; every
-column then goes through `reports.validation.tables.normalise_units`.
+`read_depth_log` reads a LAS 2.0 file through the lab's reader, `labdata.io.read_las`
+(its mnemonic table `labdata.io.las.MNEMONICS`, the one unit table `labdata.units`,
+the one nomenclature `labdata.nomenclature`: ROP5 -> ``rop_m_per_h``, SWOB [KKGF] ->
+``wob_kN``, APRS_ARC -> ``bhp_psi``, CRPM_RT -> ``downhole_speed_rpm``, ATMP ->
+``annulus_temperature_C``...), which masks the NULL value, the sentinels and the
+impossible negatives of a depth-indexed log and says how many in its provenance; or a
+CSV (``depth_m`` or ``depth_<unit>`` and curves named ``<quantity>_<unit>``, converted
+by `reports.validation.tables.normalise_units`; the lab's text reader needs a time
+column, which a field log has not), masked here by the same rules
+(`labdata.io.las.mask_values`). The masked counts travel with the log in
+``log.attrs["field_log"]``.
 """
 from __future__ import annotations
 
@@ -46,75 +54,128 @@ from labdata.errors import FormatError, InputError
 
 from .tables import complete_rom_columns, normalise_units
 
-__all__ = ["field_note", "FIELD_MNEMONICS", "LAS_UNIT_SYMBOLS", "SENTINELS", "read_depth_log",
-           "depth_log_table", "loop_field_log", "is_depth_log", "FIELD_EXCLUDE"]
+__all__ = ["field_note", "read_depth_log", "mask_depth_log", "depth_log_table",
+           "loop_field_log", "is_depth_log", "FIELD_EXCLUDE"]
 
-# LAS mnemonic -> column stem (the unit is appended from the curve's unit)
-FIELD_MNEMONICS = {
-    "ROP5": "rop", "ROP": "rop", "ROPA": "rop", "SWOB": "wob", "WOB": "wob", "WOBA": "wob",
-    "TQA": "torque", "STOR": "torque", "RPM": "rpm", "SRPM": "rpm", "TFLO": "flow",
-    "MFIA": "flow", "SPPA": "spp", "SPP": "spp", "ECD": "ecd", "ECD_ARC": "ecd",
-    "CRPM_RT": "dh_rpm", "STICK_RT": "stick_slip_rpm", "TRPM_RT": "turbine_rpm",
-    "SHKRSK_RT": "shock_risk", "SHK2_RT": "shock_level", "SHK_ISONIC_RT": "shock_isonic",
-    "PDSHKRSK": "shock_risk_powerdrive", "SHKPK_RT": "shock_peak",
-    "APRS_ARC": "annular_pressure", "DHAP": "annular_pressure",
-    "ATMP": "annular_temperature", "DHAT": "annular_temperature",
-    "ARC_GR_UNC_RT": "gamma_ray", "ARC_GR_RT": "gamma_ray", "GRMA_ECO_RT": "gamma_ray",
-    "GR": "gamma_ray",
-}
-# LAS unit text (upper case) -> labdata.units symbol ('' = dimensionless, no suffix)
-LAS_UNIT_SYMBOLS = {
-    "M/HR": "m_per_h", "M/H": "m_per_h", "FT/HR": "ft_per_h", "FT/H": "ft_per_h",
-    "KKGF": "kkgf", "KLBF": "klbf", "KN": "kN", "TF": "tf", "KMN": "kNm", "KN.M": "kNm",
-    "KNM": "kNm", "KFT.LBF": "kftlb", "RPM": "rpm", "LPM": "lpm", "L/MIN": "lpm", "GPM": "gpm",
-    "BAR": "bar", "PSI": "psi", "KPA": "kPa", "SG": "g_cm3", "G/C3": "g_cm3", "G/CC": "g_cm3",
-    "DEGC": "C", "DEGF": "F", "M": "m", "FT": "ft", "GAPI": "", "G": "gn", "----": "", "": "",
-}
-SENTINELS = (-999.25, -999.0, -9999.0, -99999.0)
-# curves that must not be negative (masked when they are)
-_NON_NEGATIVE = ("wob_kN", "torque_Nm", "rpm", "flow_gpm", "rop_m_per_h", "spp_psi")
 # responses and bookkeeping of a field log: never candidates
 FIELD_EXCLUDE = (r"^rop", r"^torque", r"^depth", r"^n_rows", r"^run$", r"^interval",
                  r"^valid_", r"^tool_", r"_se_")
+# quantities whose second curves (a DMEA beside DEPT, a STOR beside TQA) are left out of
+# the loop: bookkeeping or responses, which must not become candidates
+_NOT_CANDIDATES = ("time", "depth", "rop", "torque")
+# where the reader's masking travels with the log (DataFrame.attrs)
+_ATTR = "field_log"
 
 
 def _sha256(path):
     return hashlib.sha256(Path(path).read_bytes()).hexdigest()
 
 
+def _counts(info):
+    """The loop's masked counts of one curve from `labdata.io.las.mask_values` info."""
+    return {"sentinel": int(info.get("sentinel", 0)), "negative": int(info.get("negative", 0)),
+            "non_finite": int(info.get("null", 0))}
+
+
+def _quantity_of_mnemonic(mn):
+    from labdata.io.las import MNEMONICS
+    return next((q for q, mns in MNEMONICS.items() if mn in mns), None)
+
+
 def _read_las(path):
-    import lasio
+    """The log of a depth-indexed LAS file through `labdata.io.read_las`: the data in
+    canonical columns, the masked counts per column from the record's provenance
+    (``masked``: sentinels and negatives, ``nulls``: the file's NULL values)."""
+    from labdata.io import read_las
+    from labdata.io.naming import parse_name
+    from labdata.units import convert
+    rec = read_las(path)
+    prov = rec.provenance
+    if prov.get("index") != "depth_mm":
+        raise FormatError(path, f"the log is indexed by time ({prov.get('las_index')!r}); "
+                          "the loop on a LAS file runs on a depth-indexed field log")
+    data, mn_of, unit_text = rec.data, prov["las_mnemonics"], prov["las_curves"]
+    out = {"depth_mm": data["depth_mm"].to_numpy(float)}
+    mnemonics, masked, not_used = {}, {}, {}
+    for c in data.columns:
+        mn = mn_of.get(c, c)
+        label = f"{mn} [{unit_text.get(mn, '')}]"
+        if c == "depth_mm":
+            continue
+        q = _quantity_of_mnemonic(mn.split(":")[0].upper())
+        own = parse_name(str(c))[0]
+        if q in _NOT_CANDIDATES and (own is None or own.name != q):
+            not_used[c] = f"{label}: a second {q} curve, left out of the loop"
+            continue
+        out[c] = data[c].to_numpy()
+        mnemonics[c] = label
+        info = dict(prov.get("masked", {}).get(mn, {}), null=prov.get("nulls", {}).get(mn, 0))
+        masked[c] = _counts(info)
+    conv = []
+    for o in prov["original_columns"]:
+        c = prov["column_map"].get(o)
+        u_from = prov["original_units"].get(o)
+        u_to = parse_name(str(c))[1] if c in out and c != "depth_mm" else None
+        if u_from is None or u_to is None or o == c:
+            continue
+        f0 = float(convert(0.0, u_from, u_to.symbol, u_to.dimension))
+        f1 = float(convert(1.0, u_from, u_to.symbol, u_to.dimension))
+        if f0 == 0.0 and f1 == 1.0:
+            continue  # the same unit spelt otherwise (degC -> C): no conversion
+        conv.append({"original": o, "column": c, "unit_from": u_from,
+                     "unit_to": u_to.symbol, "factor": f1 if f0 == 0.0 else None,
+                     "note": ""})
+    null = prov["las_well"].get("NULL")
     try:
-        las = lasio.read(str(path), ignore_header_errors=True)
-    except Exception as exc:  # noqa: BLE001 - lasio raises many types
-        raise FormatError(path, f"not a readable LAS file: {str(exc).splitlines()[0]}") \
-            from None
-    df = las.df()
-    depth_curve = las.curves[0]
-    unit = LAS_UNIT_SYMBOLS.get(depth_curve.unit.strip().upper())
-    if unit not in ("m", "ft"):
-        raise FormatError(path, f"index curve {depth_curve.mnemonic!r} has unit "
-                          f"{depth_curve.unit!r}; expected a depth in M or FT")
-    out = {f"depth_{unit}": df.index.to_numpy(float)}
-    mnemonics = {}
-    for c in las.curves[1:]:
-        mn = c.mnemonic.split(":")[0].strip().upper()
-        stem = FIELD_MNEMONICS.get(mn)
-        if stem is None:
+        null = float(null) if null is not None else None
+    except ValueError:
+        null = None
+    qc = [f"{f.code}: {f.message}" for f in rec.qc
+          if f.severity == "warning" and f.code in ("las_header_line", "masked_values")]
+    return pd.DataFrame(out), {"mnemonics": mnemonics, "null": null, "well": rec.meta.get("well"),
+                               "masked": masked, "curves_not_used": not_used,
+                               "reader_qc": qc, "conversions": conv}
+
+
+def mask_depth_log(log, null=None):
+    """Mask a depth log's missing and impossible values by the lab reader's rules.
+
+    The rules of `labdata.io.read_las` for a depth-indexed log
+    (`labdata.io.las.mask_values`): the file's NULL value, infinities and NaN are
+    missing (``non_finite``); the sentinels `labdata.io.las.SENTINELS` (-999.25 ...)
+    are masked (``sentinel``); a negative value of a quantity that cannot be negative
+    on bottom (`labdata.nomenclature.NONNEGATIVE`: WOB, torque, rpm, ROP, flow, SPP,
+    ECD) is masked (``negative``).
+
+    Parameters
+    ----------
+    log : pandas.DataFrame
+        ``depth_m`` and curves named ``<quantity>_<unit>``.
+    null : float, optional
+        The file's NULL value.
+
+    Returns
+    -------
+    (pandas.DataFrame, dict)
+        The log with the masked values as NaN, and per numeric curve its counts
+        ``{sentinel, negative, non_finite}``.
+    """
+    from labdata.io.las import mask_values
+    from labdata.io.naming import parse_name
+    out, masked = log.copy(), {}
+    for c in log.columns:
+        if c == "depth_m" or not pd.api.types.is_numeric_dtype(log[c]):
             continue
-        sym = LAS_UNIT_SYMBOLS.get(c.unit.strip().upper())
-        if sym is None:
-            raise FormatError(path, f"curve {c.mnemonic!r}: unknown unit {c.unit!r} (known: "
-                              f"{', '.join(k for k in LAS_UNIT_SYMBOLS if k)})")
-        name = stem if (not sym or stem.endswith(sym) or stem == sym) else f"{stem}_{sym}"
-        if name in out:  # a second curve of the same quantity: keep the first
-            continue
-        out[name] = df[c.mnemonic].to_numpy(float)
-        mnemonics[name] = f"{c.mnemonic} [{c.unit}]"
-    null = las.well["NULL"].value if "NULL" in las.well else None
-    return pd.DataFrame(out), {"mnemonics": mnemonics, "null": null,
-                               "well": str(las.well["WELL"].value) if "WELL" in las.well
-                               else None}
+        x = log[c].to_numpy(float).copy()
+        x[~np.isfinite(x)] = np.nan
+        if null is not None:
+            x[x == float(null)] = np.nan
+        q = parse_name(str(c))[0]
+        x, info = mask_values(x, q.name if q is not None else None, None)
+        out[c] = x
+        masked[c] = _counts(info)
+    out.attrs = {}
+    return out, masked
 
 
 def read_depth_log(path):
@@ -123,14 +184,17 @@ def read_depth_log(path):
     Returns
     -------
     (pandas.DataFrame, dict)
-        The log (``depth_m`` and curves, converted by `normalise_units`) and
-        provenance: ``source, sha256, mnemonics`` (LAS: column -> mnemonic [unit]),
-        ``null``, ``conversions``.
+        The log (``depth_m`` and curves in canonical units, the masked values NaN; the
+        masked counts in ``log.attrs["field_log"]``) and provenance: ``source, sha256,
+        mnemonics`` (LAS: column -> mnemonic [unit]), ``null``, ``conversions``,
+        ``masked`` (column -> {sentinel, negative, non_finite}), ``curves_not_used``
+        and ``reader_qc`` (LAS: the reader's warnings).
 
     Raises
     ------
     FileNotFoundError, FormatError
-        No file; not a readable CSV/LAS, no depth column, an unknown unit.
+        No file; not a readable CSV/LAS, no depth column, an unknown unit, a LAS log
+        indexed by time.
     """
     p = Path(path)
     if not p.is_file():
@@ -143,7 +207,7 @@ def read_depth_log(path):
         except (pd.errors.ParserError, UnicodeDecodeError, pd.errors.EmptyDataError) as exc:
             raise FormatError(p, f"not a readable CSV table: {str(exc).splitlines()[0]}") \
                 from None
-        prov = {"mnemonics": {}, "null": None}
+        prov = {"mnemonics": {}, "null": None, "curves_not_used": {}, "reader_qc": []}
     depth = next((c for c in log.columns if re.fullmatch(r"depth_(m|ft|mm|in)", str(c))),
                  None)
     if depth is None:
@@ -152,10 +216,14 @@ def read_depth_log(path):
     d_m = convert(pd.to_numeric(log[depth], errors="coerce").to_numpy(float),
                   depth.split("_", 1)[1], "m", "length")
     log = log.drop(columns=[depth])
-    log, conv = normalise_units(log, str(p))
+    if "masked" not in prov:  # a CSV: converted here, masked by the reader's rules
+        log, conv = normalise_units(log, str(p))
+        log, prov["masked"] = mask_depth_log(log)
+        prov["conversions"] = conv
     log.insert(0, "depth_m", d_m)
-    prov.update(source=str(p), sha256=_sha256(p), conversions=conv,
-                depth_column=depth)
+    prov.update(source=str(p), sha256=_sha256(p), depth_column=depth)
+    log.attrs[_ATTR] = {"masked": prov["masked"], "curves_not_used": prov["curves_not_used"],
+                        "reader_qc": prov["reader_qc"]}
     return log, prov
 
 
@@ -166,23 +234,29 @@ def is_depth_log(table) -> bool:
 
 
 def depth_log_table(log, interval_m=5.0, block_m=50.0, null=None, min_valid=0.5,
-                    where="log"):
+                    where="log", masked=None):
     """Intervals of a depth log for the loop, with the masking reported.
 
     Parameters
     ----------
     log : pandas.DataFrame
-        ``depth_m`` and curves in the loop's units (`read_depth_log`).
+        ``depth_m`` and curves in the loop's units: from `read_depth_log` (masked by
+        the reader, the counts in ``log.attrs["field_log"]``) or as made (masked here,
+        `mask_depth_log`).
     interval_m : float
         Interval length. [m]
     block_m : float
         Held-out block length (the cross-validation groups). [m]
     null : float, optional
-        The file's null value (masked with `SENTINELS`).
+        The file's NULL value (for a log not yet masked).
     min_valid : float
         Least fraction of an interval's rows valid in ROP, WOB and rpm. [-]
     where : str
         The file, for messages.
+    masked : dict, optional
+        The masking already done (column -> {sentinel, negative, non_finite}, counts
+        of rows); default ``log.attrs["field_log"]["masked"]``, else the log is masked
+        here.
 
     Returns
     -------
@@ -190,9 +264,11 @@ def depth_log_table(log, interval_m=5.0, block_m=50.0, null=None, min_valid=0.5,
         One row per interval: ``depth_m`` (interval middle), ``depth_top_m``,
         ``interval``, ``run`` (the depth block, the held-out group), ``n_rows``,
         ``cum_depth_m`` and the median of every curve; and the report: ``rows``,
-        ``masked`` (curve -> {sentinel, negative, non_finite}), ``intervals``,
+        ``masked`` (curve -> {sentinel, negative, non_finite}, and ``zero`` for a zero
+        ROP, which the loop's log-ROP model cannot take), ``intervals``,
         ``intervals_dropped`` (too few valid rows), ``blocks``, ``interval_m``,
-        ``block_m``.
+        ``block_m``, ``curves_not_used`` and ``reader_qc`` (LAS: second curves of
+        depth, ROP or torque left out; the reader's warnings).
 
     Raises
     ------
@@ -208,28 +284,24 @@ def depth_log_table(log, interval_m=5.0, block_m=50.0, null=None, min_valid=0.5,
     if miss:
         raise InputError(f"{where}: the depth log has no {miss} curve(s) (columns: "
                          f"{', '.join(map(str, log.columns))})")
+    carried = log.attrs.get(_ATTR) or {}
+    if masked is None:
+        masked = carried.get("masked")
+    if masked is None:
+        log, masked = mask_depth_log(log, null)
+    masked = {c: dict(v) for c, v in masked.items()}
     d = log["depth_m"].to_numpy(float)
     ok_depth = np.isfinite(d)
     t = log.loc[ok_depth].reset_index(drop=True)
     d = d[ok_depth]
-    sentinels = set(SENTINELS) | ({float(null)} if null is not None else set())
-    masked, curves = {}, {}
-    for c in t.columns:
-        if c == "depth_m" or not pd.api.types.is_numeric_dtype(t[c]):
-            continue
-        v = t[c].to_numpy(float).copy()
-        sent = np.isin(v, list(sentinels))
-        v[sent] = np.nan
-        nonfin = ~np.isfinite(v) & ~sent
-        neg = np.zeros(len(v), bool)
-        if c in _NON_NEGATIVE:
-            neg = np.isfinite(v) & (v < 0)
-            if c == "rop_m_per_h":
-                neg |= np.isfinite(v) & (v == 0)
-            v[neg] = np.nan
-        masked[c] = {"sentinel": int(sent.sum()), "negative": int(neg.sum()),
-                     "non_finite": int(nonfin.sum())}
-        curves[c] = v
+    curves = {c: t[c].to_numpy(float) for c in t.columns
+              if c != "depth_m" and pd.api.types.is_numeric_dtype(t[c])}
+    rop = curves["rop_m_per_h"].copy()
+    zero = rop == 0.0
+    if zero.any():
+        rop[zero] = np.nan
+        curves["rop_m_per_h"] = rop
+        masked.setdefault("rop_m_per_h", {})["zero"] = int(zero.sum())
     top = float(np.min(d))
     idx = np.floor((d - top) / interval_m).astype(int)
     frame = pd.DataFrame(curves)
@@ -256,7 +328,9 @@ def depth_log_table(log, interval_m=5.0, block_m=50.0, null=None, min_valid=0.5,
               "masked": {k: v for k, v in masked.items() if any(v.values())},
               "intervals": int(len(out)), "intervals_dropped": int(len(valid) - len(keep)),
               "blocks": int(n_blocks), "interval_m": float(interval_m),
-              "block_m": float(block_m), "top_m": top, "bottom_m": float(np.max(d))}
+              "block_m": float(block_m), "top_m": top, "bottom_m": float(np.max(d)),
+              "curves_not_used": dict(carried.get("curves_not_used", {})),
+              "reader_qc": list(carried.get("reader_qc", []))}
     return out, report
 
 
@@ -282,7 +356,7 @@ def _coverage_filter(table, exclude, min_coverage):
 
 
 def loop_field_log(log, interval_m=5.0, block_m=50.0, null=None, min_coverage=0.8,
-                   candidates=None, where="log", **kwargs):
+                   candidates=None, where="log", masked=None, **kwargs):
     """The validation loop on a depth-indexed field log.
 
     Parameters
@@ -292,12 +366,14 @@ def loop_field_log(log, interval_m=5.0, block_m=50.0, null=None, min_coverage=0.
     interval_m, block_m : float
         Interval and held-out block lengths (`depth_log_table`). [m]
     null : float, optional
-        The file's null value.
+        The file's NULL value (for a log not yet masked).
     min_coverage : float
         Least fraction of intervals a curve must cover to be a candidate; an interval
         lacking a candidate curve is dropped (both reported). [-]
     candidates : list of str, optional
         Physical candidate names and/or ``generic`` (default all).
+    masked : dict, optional
+        The masking already done (`depth_log_table`).
     **kwargs
         Passed to `reports.validation.loop.close_loop`.
 
@@ -311,7 +387,8 @@ def loop_field_log(log, interval_m=5.0, block_m=50.0, null=None, min_coverage=0.
     from .candidates import drilling_candidates
     from .loop import _select, close_loop
     from .rom import BitRockROM
-    table, report = depth_log_table(log, interval_m, block_m, null, where=where)
+    table, report = depth_log_table(log, interval_m, block_m, null, where=where,
+                                    masked=masked)
     table, thin, n_gap = _coverage_filter(table, FIELD_EXCLUDE, min_coverage)
     if table["run"].nunique() < 3:
         raise InputError(f"{where}: fewer than 3 depth blocks left after dropping intervals "
@@ -343,14 +420,17 @@ def loop_field_log(log, interval_m=5.0, block_m=50.0, null=None, min_coverage=0.
     return res, table, report
 
 
-# field curves with a known mechanism: (column prefix, sign of d ROP / d curve, mechanism)
+# field curves with a known mechanism, by the canonical column names of
+# labdata.nomenclature (APRS_ARC / DHAP -> bhp_psi, CRPM_RT -> downhole_speed_rpm):
+# (column prefix, sign of d ROP / d curve, mechanism)
 _MECHANISMS = (
     ("ecd", -1, "chip hold-down: a denser circulating mud column presses the chips down"),
-    ("annular_pressure", -1, "chip hold-down by the bottom-hole pressure"),
+    ("bhp", -1, "chip hold-down by the bottom-hole (annulus) pressure"),
     ("flow", +1, "hole cleaning: more flow clears the cuttings from under the bit"),
+    ("pump_rate", +1, "hole cleaning: the pump stroke rate sets the flow"),
     ("stick_slip", -1, "stick-slip: torsional vibration lowers the mean depth of cut"),
     ("shock", -1, "shocks: axial and lateral vibration waste energy and damage cutters"),
-    ("dh_rpm", +1, "downhole rotary speed: more revolutions per hour"),
+    ("downhole_speed", +1, "downhole rotary speed: more revolutions per hour"),
     ("gamma_ray", 0, "lithology: gamma ray separates shale from sand, a formation effect"),
 )
 
@@ -377,13 +457,17 @@ def field_note(res, table, report) -> str:
       ``min_gain``: it acts on a few slow intervals, not on the log as a whole;
     - a named variable that follows depth (|r| >= 0.95 with depth: annular pressure and
       temperature rise with depth by hydrostatics and the geothermal gradient): a
-      trend with depth (formation, compaction, bit wear), not that variable's physics;
+      trend with depth (formation, compaction, bit wear), not that variable's physics
+      (a physical candidate: by the curves it reads, bhp_holddown by ``bhp_psi``,
+      bit_wear by ``cum_depth_m``);
     - three or more outlying intervals at the same ROP (within 5 %): a controlled
       drilling rate, which no bit-rock model should explain;
     - a curve with a known mechanism (`_MECHANISMS`: ECD and annular pressure hold the
       chips down, flow cleans, stick-slip and shocks waste energy...): whether the
       fitted sign agrees.
     """
+    from .candidates import drilling_candidates
+    needs = {c.name: c.needs for c in drilling_candidates() if c.needs}
     y = res.y
     parts = [f"held-out RMSE {res.error_initial.rmse:.3g} -> {res.error_final.rmse:.3g} m/h "
              f"(median ROP {np.median(y):.3g} m/h)"]
@@ -410,11 +494,12 @@ def field_note(res, table, report) -> str:
                 words.append(m)
         trend = []
         for n in (it.named or "").split(" or "):
-            col = "cum_depth_m" if n == "bit_wear" else n
-            if col in table.columns and pd.api.types.is_numeric_dtype(table[col]):
-                v = table[col].to_numpy(float)
-                if np.std(v) > 0 and abs(np.corrcoef(v, depth)[0, 1]) >= 0.95:
-                    trend.append(n)
+            for col in needs.get(n, (n,)):  # a physical candidate: the curves it reads
+                if col in table.columns and pd.api.types.is_numeric_dtype(table[col]):
+                    v = table[col].to_numpy(float)
+                    if np.std(v) > 0 and abs(np.corrcoef(v, depth)[0, 1]) >= 0.95:
+                        trend.append(n)
+                        break
         if trend:
             words.append(f"{', '.join(trend)} follow(s) depth (|r| >= 0.95): annular pressure "
                          "and temperature rise with depth by hydrostatics and the geothermal "
