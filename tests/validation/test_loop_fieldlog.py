@@ -166,9 +166,13 @@ def test_las_through_the_lab_reader_counts_by_hand(tmp_path):
     assert "downhole rotary speed" in _mechanism_words("downhole_speed_rpm", None)
 
 
-def test_time_indexed_las_is_refused():
-    with pytest.raises(FormatError, match="indexed by time"):
+def test_las_errors_name_the_file(tmp_path):
+    with pytest.raises(FormatError, match=r"drilloff_time\.las.*indexed by time"):
         read_depth_log(DATA / "drilloff_time.las")
+    p = tmp_path / "furlong.las"
+    p.write_text(RIG_LAS.replace("SWOB        .KKGF", "SWOB        .FURLONG"))
+    with pytest.raises(FormatError, match=r"furlong\.las.*SWOB.*unknown unit 'FURLONG'"):
+        read_depth_log(p)
 
 
 def test_table_masks_a_log_made_in_memory():
