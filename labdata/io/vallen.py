@@ -127,7 +127,10 @@ def read_vallen_hits(path):
     _check_sqlite(pri_p)
     pri = _open(PriDatabase, pri_p)
     try:
-        df = pri.read_hits(show_progress=False)
+        try:
+            df = pri.read_hits(show_progress=False)
+        except TypeError:  # vallenae < 0.14 has no show_progress (and shows no bar)
+            df = pri.read_hits()
         tb = pri.globalinfo().get("TimeBase", int(1e7))
         ticks = dict(pri.connection().execute(
             "SELECT SetID, Time FROM ae_data WHERE SetType == 2").fetchall())
