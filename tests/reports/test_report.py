@@ -108,10 +108,14 @@ def test_tables_hold_the_analyses(full_report, small_campaign):
     assert len(sieve) == man["counts"]["sieve"]
     ae = pd.read_csv(r.tables["ae_runs"])
     assert len(ae) == man["counts"]["ae"] and ae["rop_m_per_h"].notna().all()
-    # no absolute path and no time stamp in any table
+    # no absolute path and no time stamp of the report's making in any table; the AE
+    # runs' clocks (``*_utc`` columns: the files' own record times) are data, not stamps
     for p in r.tables.values():
         text = p.read_text(encoding="utf-8")
         assert str(small_campaign) not in text, p.name
+        clocks = [c for c in pd.read_csv(p, nrows=0).columns if str(c).endswith("_utc")]
+        if clocks:
+            text = pd.read_csv(p).drop(columns=clocks).to_csv(index=False)
         assert not re.search(r"\d{4}-\d\d-\d\dT\d\d:\d\d", text), p.name
 
 
