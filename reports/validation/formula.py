@@ -154,6 +154,7 @@ class FormulaModel:
         if self.groups:
             return _fit_with_groups(self, data, y, design)
         res = smf.ols(self.formula, data=data).fit()
+        _warn_if_rank_deficient(res, self.formula)
         return FormulaFit(model=self, results=res, n=int(res.nobs))
 
 
@@ -198,8 +199,20 @@ def _fit_with_groups(model, data, y, design):
                          f"{x.shape[1]} terms; need more rows than terms")
     import pandas as pd
     res = sm.OLS(np.asarray(y, float).ravel(), pd.DataFrame(x, columns=names)).fit()
+    _warn_if_rank_deficient(res, model.formula)
     return FormulaFit(model=model, results=res, n=int(res.nobs),
                       design_info=design.design_info, levels=levels)
+
+
+def _warn_if_rank_deficient(res, formula):
+    """Warn (a `UserWarning` the loop translates) when an OLS design is rank-deficient:
+    statsmodels warns of it itself only from 0.15 on, so the check is made here."""
+    k = int(res.model.exog.shape[1])
+    rank = int(getattr(res.model, "rank", k))
+    if rank < k:
+        import warnings
+        warnings.warn(f"formula {formula!r}: the design matrix is rank-deficient (rank {rank} "
+                      f"of {k} columns)", UserWarning, stacklevel=3)
 
 
 def _names_in(expr):

@@ -375,9 +375,14 @@ class captured_warnings:
         for w in self._log:
             text = f"{w.category.__name__}: {w.message}"
             meaning = next((m for pat, m in _WARNING_MEANINGS if re.search(pat, text, re.I)),
-                           "the library warned; the result is reported as computed")
+                           None)
+            known = meaning is not None
+            meaning = meaning or "the library warned; the result is reported as computed"
             msg = f"{self.where}: {meaning} ({text.splitlines()[0][:160]})"
-            if msg not in self.messages:
+            # one message per known meaning (statsmodels >= 0.15 and the loop's own rank
+            # check both report a rank-deficient design); unknown warnings each their own
+            seen = any(m.startswith(f"{self.where}: {meaning} (") for m in self.messages)
+            if msg not in self.messages and not (known and seen):
                 self.messages.append(msg)
         return False
 
