@@ -18,6 +18,11 @@ Keys (``[table] key = default`` -- meaning)::
     [damper]
     max_hysteresis_figures = 4          # records drawn as hysteresis loops (first N)
     max_surface_figures = 4             # fitted surfaces drawn (those with the most tests)
+    force_law = "auto"                  # nonlinear force law fitted to the records flagged
+                                        # nonlinear (damper.models: linear, bingham, dahl,
+                                        # boucwen, auto = the simplest within the best's
+                                        # margin); "": none
+    max_force_law_fits = 12             # records (flagged nonlinear, first N) fitted
 
     [drilloff]
     confidence = 0.95                   # level of the ROP and MSE intervals [-]
@@ -68,7 +73,8 @@ DEFAULTS = {
     "report": {"title": "bitrock campaign report", "sections": list(SECTION_KEYS),
                "max_table_rows": 200, "float_format": "%.6g",
                "figure_formats": ["png", "svg"], "dpi": 100},
-    "damper": {"max_hysteresis_figures": 4, "max_surface_figures": 4},
+    "damper": {"max_hysteresis_figures": 4, "max_surface_figures": 4, "force_law": "auto",
+               "max_force_law_fits": 12},
     "drilloff": {"confidence": 0.95, "rated_rpm": 0.0, "bit_diameter_mm": 0.0, "mu": 0.0,
                  "torque_location": "", "max_log_figures": 3},
     "cuttings": {"confidence": 0.95},
@@ -167,6 +173,7 @@ def _check_values(cfg, where):
     for table, key, lo in (("report", "max_table_rows", 1), ("report", "dpi", 10),
                            ("damper", "max_hysteresis_figures", 0),
                            ("damper", "max_surface_figures", 0),
+                           ("damper", "max_force_law_fits", 0),
                            ("validation", "max_figures", 0),
                            ("dem", "cutters_sharing_wob", 1),
                            ("dem", "cutters_per_track", 1), ("dem", "dem_ucs_MPa", 0),
@@ -183,6 +190,10 @@ def _check_values(cfg, where):
         if cfg["drilloff"][key] < 0:
             raise ConfigError(f"{where}: [drilloff] {key} must be >= 0 (0: from the "
                               f"metadata), got {cfg['drilloff'][key]!r}")
+    laws = ("", "auto", "linear", "bingham", "dahl", "boucwen")
+    if cfg["damper"]["force_law"] not in laws:
+        raise ConfigError(f"{where}: [damper] force_law must be one of "
+                          f"{', '.join(map(repr, laws))}, got {cfg['damper']['force_law']!r}")
     if cfg["drilloff"]["torque_location"] not in ("", "bit", "surface"):
         raise ConfigError(f"{where}: [drilloff] torque_location must be 'bit', 'surface' or "
                           f"'' (from the metadata), got {cfg['drilloff']['torque_location']!r}")

@@ -6,6 +6,7 @@ from matplotlib.figure import Figure
 
 from labdata.errors import BitrockError
 
+from .ae_location import locatable, locate_events
 from .content import Section
 
 TITLE = "Acoustic emission"
@@ -97,8 +98,17 @@ def build(ctx) -> Section:
                                                     "rop_m_per_h"]])
         except BitrockError as exc:
             s.text(f"AE runs not joined to the drill-off steps: {exc}", "note")
-    if joined is None:
+    events = [r for r in recs if locatable(r)]
+    if events:
+        s.text(f"{len(events)} record(s) hold one event each with a sensor layout in the "
+               "side-car: P picks and source location on the sensor layout.")
+        locate_events(ctx, s, events)
+    if joined is None and events and curves is None:
+        s.text("AE vs ROP: not applicable: the AE records are event windows from a "
+               "friction rig, with no drill-off steps to join by run id.", "note")
+    elif joined is None:
         s.gap("AE vs ROP: no drill-off steps to join the AE runs to (by run id)")
+    if joined is None:
         joined = summary.copy()
         joined["compliance"] = [meta.get(str(r), {}).get("compliance") for r in joined["run"]]
         joined["wob_kN"] = [meta.get(str(r), {}).get("wob_kN") for r in joined["run"]]

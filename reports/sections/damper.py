@@ -27,11 +27,12 @@ def build(ctx) -> Section:
         s.status, s.reason = "unavailable", "no actuator record in the campaign"
         s.gap("no actuator record in the campaign")
         return s
-    analyses, failures = [], []
+    analyses, failures, pairs = [], [], []
     for rec in ctx.iterate(recs, "actuator records"):
         a, f = analyze_records([rec])
         analyses += a
         failures += f
+        pairs += [(rec, x) for x in a]
     s.text(f"{len(analyses)} of {len(recs)} actuator records analysed: conditioning (skew, "
            "fixture mass, steady cycles), four estimators of stiffness K and damping C "
            "(slope, energy per cycle, harmonic complex stiffness, joint least squares) with "
@@ -53,6 +54,7 @@ def build(ctx) -> Section:
         if "nonlinear" in table else []
     s.text(f"Nonlinearity flagged in {len(flagged)} record(s)"
            + (f": {', '.join(map(str, flagged))}." if flagged else "."))
+    _laws_and_control(ctx, s, pairs)
     if "yield_friction_flagged" in table:
         yf = table[table["yield_friction_flagged"].astype(bool)]
         if len(yf):
@@ -152,8 +154,67 @@ def build(ctx) -> Section:
     return _hysteresis(ctx, s, analyses, hysteresis_figure)
 
 
+def _laws_and_control(ctx, s, pairs):
+    """Nonlinear force laws of the flagged records, and K, C, yield force vs the coil."""
+    from .damper_laws import control_figure, control_table, fit_laws
+    cfg = ctx.config["damper"]
+    law, limit = cfg["force_law"], cfg["max_force_law_fits"]
+    n_flag = sum(1 for _, a in pairs if a.nonlinear)
+    if not law or not limit:
+        s.text("Nonlinear force laws not fitted ([damper] force_law = \"\" or "
+               "max_force_law_fits = 0).", "note")
+    elif not n_flag:
+        s.text("No record is flagged nonlinear: no nonlinear force law fitted (the "
+               "equivalent-linear K and C describe the loops).", "note")
+    else:
+        fitted, laws, failed = fit_laws(pairs, law, limit, ctx.iterate)
+        ctx.results["damper_laws"] = laws
+        s.text(f"Force law ({law}: linear, Bingham, Dahl, Bouc-Wen by least squares on the "
+               f"steady cycles, 95 % cluster-robust intervals) fitted to {len(fitted)} of the "
+               f"{n_flag} records flagged nonlinear"
+               + (f" (the first {limit}: [damper] max_force_law_fits)" if n_flag > limit
+                  else "") + "; NRMSE in % of the peak dynamic force.")
+        for name, msg in failed:
+            s.text(f"{name}: no force law fitted: {ctx.rel_text(msg)}", "warn")
+        if len(laws):
+            s.table("damper_force_laws", laws, "Force laws per record (chosen: the simplest "
+                    "within the best's margin); parameter units in the column names")
+    ctrl = control_table(pairs)
+    if ctrl[["current_a", "coil_voltage_v"]].notna().any().any():
+        ctx.results["damper_control"] = ctrl
+        s.table("damper_vs_coil", ctrl, "Yield/friction force and equivalent-linear K' and "
+                "C_eq with 95 % intervals against the coil current or voltage")
+        s.figure("damper_vs_coil", control_figure(ctrl), "Yield/friction force, K' and C_eq "
+                 "(95 % intervals) against the coil current (left) or voltage")
+    else:
+        s.text("No record states a coil current or voltage (current_a, coil_voltage_v): "
+               "no force-vs-current view.", "note")
+    ctx.results["damper_pairs"] = pairs
+
+
 def _hysteresis(ctx, s, analyses, hysteresis_figure):
+    from .damper_laws import law_hysteresis_figure
     nfig = ctx.config["damper"]["max_hysteresis_figures"]
+    pairs = ctx.results.get("damper_pairs") or []
+    fitted = [(r, a) for r, a in pairs if a.model_fit is not None]
+    if fitted:
+        # spread the figures over the folders (one lab each) and the fitted records
+        by_folder = {}
+        for r, a in fitted:
+            by_folder.setdefault(str(r.source).rsplit("/", 1)[0], []).append((r, a))
+        chosen, lists = [], list(by_folder.values())
+        while len(chosen) < min(nfig, len(fitted)):
+            for lst in lists:
+                if lst and len(chosen) < nfig:
+                    chosen.append(lst.pop(0))
+        for i, (r, a) in enumerate(chosen):
+            s.figure(f"damper_hysteresis_{i:02d}", law_hysteresis_figure(r, a),
+                     f"{a.name}: measured loops, the fitted {a.model_fit.chosen} law and the "
+                     "equivalent-linear ellipse")
+        if len(fitted) > nfig:
+            s.text(f"Loops of {nfig} of the {len(fitted)} fitted records shown "
+                   "([damper] max_hysteresis_figures).", "note")
+        return s
     for i, a in enumerate(analyses[:nfig]):
         s.figure(f"damper_hysteresis_{i:02d}", hysteresis_figure(a),
                  f"{a.name}: force-displacement loops with the harmonic fit")
