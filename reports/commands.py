@@ -4,7 +4,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-__all__ = ["register"]
+__all__ = ["register", "real_samples_dir"]
 
 EPILOG = """\
 Writes OUT/report.html (self-contained: open it in any browser, offline),
@@ -30,7 +30,11 @@ reports.config (an unknown key is an error).
 DEMO_EFFECTS = ("bit_wear",)
 
 DEMO_EPILOG = """\
-Writes OUT/campaign (the virtual-lab sample campaign, seed 0, effect bit_wear,
+With --real: reports the real sample set shipped in examples/real (5 UTFSM and 4
+UTFPR MR-damper tests, 2 lab-earthquake AE events, the NGI sieve workbook; sources,
+licences and SHA-256 in examples/real/MANIFEST.json) into OUT/report/.
+
+Otherwise: writes OUT/campaign (the virtual-lab sample campaign, seed 0, effect bit_wear,
 with its manifest.json of ground truth), OUT/inventory.csv (one row per record: the
 campaign index), OUT/inventory.json (the `bitrock inspect --json` document of
 OUT/campaign) and OUT/report/ (report.html, tables/, figures/, provenance.json:
@@ -61,6 +65,13 @@ def register(subparsers) -> None:
     p.add_argument("out", metavar="OUT", help="output folder")
     p.add_argument("--size", choices=("thesis", "small"), default="thesis",
                    help="campaign size (default thesis; small: a quick look)")
+    p.add_argument("--real", action="store_true",
+                   help="report the real sample set shipped in examples/real (measured "
+                        "MR-damper tests of two labs, lab-earthquake AE events, a soil-lab "
+                        "sieve workbook) instead of generating the virtual-lab campaign")
+    p.add_argument("--samples", metavar="DIR", default=None,
+                   help="with --real: the sample folder (default: examples/real of this "
+                        "source tree)")
     p.add_argument("--quiet", action="store_true", help="no progress messages")
     p.set_defaults(func=_demo)
 
@@ -74,10 +85,63 @@ def _report(args) -> int:
     return 0
 
 
+def real_samples_dir(samples=None):
+    """The shipped real sample set: ``samples`` if given, else ``examples/real`` beside
+    the ``reports`` package (a source checkout or an editable install).
+
+    Raises
+    ------
+    InputError
+        The folder is missing or holds no MANIFEST.json (an installed wheel does not ship
+        the examples: pass ``--samples`` the examples/real folder of a clone).
+    """
+    from pathlib import Path
+
+    from labdata.errors import InputError
+    d = Path(samples) if samples else Path(__file__).resolve().parent.parent / "examples" / "real"
+    if not (d / "MANIFEST.json").is_file():
+        raise InputError(f"{d}: the real sample set is not there (no MANIFEST.json); it "
+                         "ships with the source tree (examples/real): install bitrock "
+                         "editable from a clone, or pass --samples PATH/examples/real")
+    return d
+
+
+def _demo_real(args) -> int:
+    import json
+    from pathlib import Path
+
+    from labdata.errors import InputError
+
+    from .report import build_report
+    samples = real_samples_dir(args.samples)
+    out = Path(args.out)
+    if out.exists() and any(out.iterdir()) and not (out / "report").is_dir():
+        raise InputError(f"{out}: folder is not empty and holds no earlier demo (report/); "
+                         "choose a new or empty folder")
+    out.mkdir(parents=True, exist_ok=True)
+    man = json.loads((samples / "MANIFEST.json").read_text(encoding="utf-8"))
+    if not args.quiet:
+        print(f"bitrock demo --real: {len(man['files'])} shipped files in {samples} "
+              f"(sources and SHA-256 in MANIFEST.json); report ...", file=sys.stderr)
+    res = build_report(samples, out / "report", None, progress=not args.quiet,
+                       argv=["bitrock", *sys.argv[1:]] if sys.argv[1:2] == ["demo"]
+                       else None)
+    _print_report(res)
+    print("key results:")
+    for line in res.highlights:
+        print(f"  {line}")
+    return 0
+
+
 def _demo(args) -> int:
     from pathlib import Path
 
     from labdata.cli import print_demo_summary, run_demo
+    if args.real:
+        return _demo_real(args)
+    if args.samples:
+        from labdata.errors import InputError
+        raise InputError("--samples: only with --real")
 
     from .report import run_demo_report
     result = run_demo(args.out, progress=not args.quiet, size=args.size,

@@ -242,8 +242,8 @@ def build_report(campaign_dir, out_dir, config=None, progress=True, *, argv=None
     if not camp_dir.is_dir():
         raise InputError(f"{campaign_dir}: campaign folder not found (or not a folder)")
     _prepare_out(out, camp_dir)
-    if progress and sys.stderr.isatty():
-        print(f"bitrock report: loading {camp_dir}", file=sys.stderr)
+    if progress:
+        print(f"bitrock report: loading {camp_dir}", file=sys.stderr, flush=True)
     t0 = time.perf_counter()
     campaign = load_campaign(camp_dir)
     ctx = ReportContext(campaign, cfg, camp_dir, out, progress)
@@ -252,7 +252,14 @@ def build_report(campaign_dir, out_dir, config=None, progress=True, *, argv=None
     result.timings["load"] = time.perf_counter() - t0
     wanted = [k for k in SECTION_KEYS if k in cfg["report"]["sections"]]
     used = {"tables": set(), "figures": set()}  # names taken, per folder
-    for key in _steps(wanted, progress):
+    if progress:
+        print(f"bitrock report: {len(campaign.records)} records, {len(campaign.failures)} "
+              f"failed to load ({result.timings['load']:.1f} s)", file=sys.stderr, flush=True)
+    lines_out = progress and not sys.stderr.isatty()  # a log, not a terminal: one line each
+    for i, key in enumerate(_steps(wanted, progress), 1):
+        if lines_out:
+            print(f"bitrock report: [{i}/{len(wanted)}] {key} ...", file=sys.stderr,
+                  flush=True)
         if key == "provenance":
             ctx.results["provenance"] = collect_provenance(
                 camp_dir, cfg, config_path=cfg_path, argv=argv,
@@ -262,6 +269,9 @@ def build_report(campaign_dir, out_dir, config=None, progress=True, *, argv=None
         _save_outputs(sec, out, cfg, used, result)
         result.timings[key] = time.perf_counter() - t0
         result.sections.append(sec)
+        if lines_out:
+            print(f"bitrock report: [{i}/{len(wanted)}] {key}: {sec.status} "
+                  f"({result.timings[key]:.1f} s)", file=sys.stderr, flush=True)
         lines = ([sec.reason] if sec.status in ("unavailable", "error") else []) + sec.gaps
         for g in dict.fromkeys(lines):  # once each, in order
             result.gaps.append(f"{sec.title}: {g}")
@@ -320,6 +330,9 @@ def _highlights(ctx, result) -> list[str]:
         out.append(f"Cuttings: D50 {sieve['d50_um'].min():.3g}-{sieve['d50_um'].max():.3g} um "
                    f"over {len(sieve)} samples.")
     ae = r.get("ae_table")
+    if r.get("ae_locations") is not None and ae is not None and \
+            not ae["event_rate_per_s"].astype(float).gt(0).any():
+        ae = None  # event windows (one event a record): the located events say more
     if ae is not None and len(ae):
         out.append(f"AE: {len(ae)} runs, event rate {ae['event_rate_per_s'].min():.3g}-"
                    f"{ae['event_rate_per_s'].max():.3g} /s"
@@ -332,6 +345,33 @@ def _highlights(ctx, result) -> list[str]:
         out.append(f"DEM vs measured ROP ({origin}, {int(top['n'])} steps): RMSE "
                    f"{top['rmse_m_per_h']:.3g} m/h "
                    f"({top['rel_rmse']:.0%} of the mean), bias {top['bias_m_per_h']:+.3g} m/h.")
+    laws = r.get("damper_laws")
+    if laws is not None and len(laws):
+        ch = laws[laws["chosen"].astype(bool)]
+        out.append(f"Damper force laws: {len(ch)} records fitted ("
+                   + ", ".join(f"{int(n)} {m}" for m, n in ch["law"].value_counts().items())
+                   + f"); chosen law NRMSE {ch['nrmse_pct'].min():.2g}-"
+                     f"{ch['nrmse_pct'].max():.2g} % of the peak force.")
+    ctrl = r.get("damper_control")
+    if ctrl is not None and len(ctrl):
+        for key, unit in (("current_a", "A"), ("coil_voltage_v", "V")):
+            g = ctrl[ctrl[key].notna() & ctrl["yield_force_N"].notna()]
+            if len(g) >= 2:
+                lo, hi = g.loc[g[key].idxmin()], g.loc[g[key].idxmax()]
+                out.append(f"Yield/friction force {lo['yield_force_N']:.3g} N at "
+                           f"{lo[key]:.3g} {unit} -> {hi['yield_force_N']:.3g} N at "
+                           f"{hi[key]:.3g} {unit} ({len(g)} tests).")
+    labv = r.get("sieve_lab_values")
+    if labv is not None and len(labv):
+        diffs = [abs(v) for c in labv if c.endswith("_diff_pct") for v in labv[c].dropna()]
+        if diffs:
+            out.append(f"Sieve: d10/d30/d60 of {len(labv)} samples within {max(diffs):.2g} % "
+                       "of the lab's own values.")
+    locs = r.get("ae_locations")
+    if locs is not None and len(locs) and "offset_from_catalogue_mm" in locs:
+        out.append(f"AE: {len(locs)} events located {locs['offset_from_catalogue_mm'].min():.3g}"
+                   f"-{locs['offset_from_catalogue_mm'].max():.3g} mm from the catalogue "
+                   f"location; pick residual RMS {locs['residual_rms_us'].max():.2g} us at most.")
     for line in r.get("loop_findings", []):
         out.append(line)
     return out

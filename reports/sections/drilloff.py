@@ -34,13 +34,18 @@ def build(ctx) -> Section:
         s.status = "unavailable"
         s.reason = "no drill-off log in the campaign"
         return s
+    from labdata.analysis.drilloff import NoStepsError
     opts = _options(ctx.config)
-    results, failed = [], []
+    results, failed, field = [], [], []
     for log in ctx.iterate(logs, "drill-off logs"):
         try:
             results.append((log, analyse_drilloff(log, **opts)))
+        except NoStepsError as exc:
+            field.append((log, ctx.rel_text(exc)))
         except BitrockError as exc:
             failed.append({"file": ctx.rel(log.source), "reason": ctx.rel_text(exc)})
+    if field:
+        _intervals(ctx, s, field, opts)
     s.text(f"{len(results)} of {len(logs)} drill-off logs analysed: constant-WOB steps (PELT), "
            f"ROP by robust regression of depth on time with a "
            f"{ctx.config['drilloff']['confidence']:.0%} HAC interval, ROP normalised to the "
@@ -49,6 +54,10 @@ def build(ctx) -> Section:
         s.text(f"{len(failed)} log(s) could not be analysed:", "warn")
         s.table("drilloff_failures", pd.DataFrame(failed), "Logs that could not be analysed")
     if not results:
+        if field:
+            s.text("No drill-off steps in the depth-indexed field log(s): interval table "
+                   "instead (above); no step table, founder point or drill-off curve.", "note")
+            return s
         s.gap("no drill-off log could be analysed (see the table above)")
         return s
     curves = drilloff_curves([r for _, r in results])
@@ -108,3 +117,32 @@ def build(ctx) -> Section:
         s.text(f"Time series of the first {nfig} logs shown ([drilloff] max_log_figures).",
                "note")
     return s
+
+
+def _intervals(ctx, s, field, opts):
+    """Depth-indexed logs (MWD field logs): drilling parameters per depth interval."""
+    from labdata.analysis.drilloff import DEFAULT_INTERVAL_M, analyse_depth_intervals
+    tabs = []
+    for log, why in field:
+        s.text(f"{ctx.rel(log.source)}: no drill-off steps in a depth-indexed field log: "
+               f"interval table instead ({why}).", "note")
+        try:
+            res = analyse_depth_intervals(log, interval_m=DEFAULT_INTERVAL_M,
+                                          bit_diameter_mm=opts["bit_diameter_mm"],
+                                          torque_location=opts["torque_location"],
+                                          reason=why)
+        except BitrockError as exc:
+            s.text(f"{ctx.rel(log.source)}: no interval table either: {ctx.rel_text(exc)}",
+                   "warn")
+            continue
+        tabs.append(res.intervals.assign(source=ctx.rel(log.source)))
+    if not tabs:
+        return
+    tab = pd.concat(tabs, ignore_index=True)
+    ctx.results["drilloff_intervals"] = tab
+    s.table("drilloff_intervals", tab, f"Field logs per {DEFAULT_INTERVAL_M:g} m depth "
+            "interval: mean WOB, rpm, torque of the valid rows, ROP as drilled length over "
+            "time, Teale's MSE (with [drilloff] bit_diameter_mm) and the masked rows")
+    if "mse_MPa" in tab and tab["mse_MPa"].isna().all():
+        s.gap("MSE of the field logs: no bit diameter in the logs ([drilloff] "
+              "bit_diameter_mm)")

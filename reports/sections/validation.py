@@ -230,11 +230,17 @@ def _builtin(ctx) -> Section:
     found = [(lp[1], lp[2]) for lp in loops if lp[2].found]
     ctx.results["loop_findings"] = [
         f"Validation loop, {w}: {', '.join(r.found)} added; held-out RMSE "
-        f"{r.error_initial.rmse:.4g} -> {r.error_final.rmse:.4g}" for w, r in found] or \
+        f"{_rmse(r)}" for w, r in found] or \
         [f"Validation loop: {len(loops)} loop(s) run, no effect passes."]
     s.text(f"{len(loops)} loop(s) run; {len(found)} found an effect"
-           + (": " + "; ".join(f"{w}: {', '.join(r.found)} (held-out RMSE "
-                              f"{r.error_initial.rmse:.4g} -> {r.error_final.rmse:.4g})"
+           + (": " + "; ".join(f"{w}: {', '.join(r.found)} (held-out RMSE {_rmse(r)})"
                               for w, r in found) if found else "") + ".")
     _render_all(s, loops, ctx.config["validation"]["max_figures"])
     return s
+
+
+def _rmse(result) -> str:
+    """Held-out RMSE before -> after, in the target's unit (``0.0222 -> 0.00223 kN/mm``)."""
+    k = result.report_factor
+    return (f"{k * result.error_initial.rmse:.4g} -> {k * result.error_final.rmse:.4g} "
+            f"{result.report_unit}")
