@@ -18,6 +18,12 @@ drill-off, cuttings, acoustic emission, DEM, validation loop, provenance. A
 section whose data or analysis is missing says "not available" and why; the
 gaps are listed at the top of the report and printed here.
 
+Folders of real files: the bitrock-format.toml in a data folder (or a folder above)
+says what headerless or foreign-named files hold; --format FILE gives one profile for
+the whole folder (a mixed corpus: examples/real/profiles/corpus.toml). A section the
+data cannot support says why in one line (a depth-indexed field log has no WOB steps:
+it gets the per-depth-interval table instead).
+
 OUT may hold an earlier report (its files are replaced); another non-empty
 folder is refused. The configuration file is TOML; its keys are documented in
 reports.config (an unknown key is an error).

@@ -108,11 +108,17 @@ def test_tables_hold_the_analyses(full_report, small_campaign):
     assert len(sieve) == man["counts"]["sieve"]
     ae = pd.read_csv(r.tables["ae_runs"])
     assert len(ae) == man["counts"]["ae"] and ae["rop_m_per_h"].notna().all()
-    # no absolute path and no time stamp in any table
+    # no absolute path and no time stamp of the report run in any table (the data's own
+    # clock -- an AE run's time_origin_utc, in the MiniSEED headers -- may appear; it is
+    # the same on every run)
+    import datetime
+    today = {(datetime.datetime.now(datetime.timezone.utc) + datetime.timedelta(days=d))
+             .strftime("%Y-%m-%d") for d in (-1, 0, 1)}
     for p in r.tables.values():
         text = p.read_text(encoding="utf-8")
         assert str(small_campaign) not in text, p.name
-        assert not re.search(r"\d{4}-\d\d-\d\dT\d\d:\d\d", text), p.name
+        stamps = {m[:10] for m in re.findall(r"\d{4}-\d\d-\d\dT\d\d:\d\d", text)}
+        assert not stamps & today, (p.name, stamps & today)
 
 
 def test_provenance_hashes_every_input(full_report, small_campaign):
@@ -210,10 +216,18 @@ def test_out_folder_rules(small_campaign, tmp_path):
     assert r.status == {"inventory": "ok"}
 
 
-def test_progress_only_on_a_terminal(small_campaign, tmp_path, capsys, monkeypatch):
+def test_progress_lines_in_a_log_bars_on_a_terminal(small_campaign, tmp_path, capsys,
+                                                   monkeypatch):
     cfg = {"report": {"sections": ["inventory", "provenance"], "figure_formats": ["png"]}}
+    build_report(small_campaign, tmp_path / "q", cfg, progress=False)
+    assert capsys.readouterr().err == ""
     build_report(small_campaign, tmp_path / "a", cfg, progress=True)
-    assert capsys.readouterr().err == ""  # pytest's stderr is not a terminal
+    err = capsys.readouterr().err  # pytest's stderr is not a terminal: one line a step
+    assert "\r" not in err
+    lines = err.splitlines()
+    assert lines[0].startswith("bitrock report: loading")
+    assert "bitrock report: [1/2] inventory: ok (" in err
+    assert "bitrock report: [2/2] provenance: ok (" in err
     import sys
     monkeypatch.setattr(sys.stderr, "isatty", lambda: True, raising=False)
     build_report(small_campaign, tmp_path / "b", cfg, progress=True)
