@@ -214,10 +214,18 @@ def test_out_folder_rules(small_campaign, tmp_path):
     assert r.status == {"inventory": "ok"}
 
 
-def test_progress_only_on_a_terminal(small_campaign, tmp_path, capsys, monkeypatch):
+def test_progress_lines_in_a_log_bars_on_a_terminal(small_campaign, tmp_path, capsys,
+                                                   monkeypatch):
     cfg = {"report": {"sections": ["inventory", "provenance"], "figure_formats": ["png"]}}
+    build_report(small_campaign, tmp_path / "q", cfg, progress=False)
+    assert capsys.readouterr().err == ""
     build_report(small_campaign, tmp_path / "a", cfg, progress=True)
-    assert capsys.readouterr().err == ""  # pytest's stderr is not a terminal
+    err = capsys.readouterr().err  # pytest's stderr is not a terminal: one line a step
+    assert "\r" not in err
+    lines = err.splitlines()
+    assert lines[0].startswith("bitrock report: loading")
+    assert "bitrock report: [1/2] inventory: ok (" in err
+    assert "bitrock report: [2/2] provenance: ok (" in err
     import sys
     monkeypatch.setattr(sys.stderr, "isatty", lambda: True, raising=False)
     build_report(small_campaign, tmp_path / "b", cfg, progress=True)
