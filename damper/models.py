@@ -22,6 +22,9 @@ of a period) applied to its regressors: the law is the physical element, the smo
 record's. On the UTFSM tests the fitted width is the source's window (``sincronize.m``) within
 15 % (50 % on the 40-samples-a-cycle 5 Hz tests). For the linear law a moving average of the
 sinusoidal regressors only rescales them (absorbed in K and c), so it has none.
+Where a record is not known to be smoothed (the UTFPR tests fit 0.03-0.16 of a period), the
+width stands for whatever else rounds the switching (rig compliance, elements the law lacks):
+read it there as a fit parameter, not as a property of the data.
 
 The laws are linear in ``F0, K, c`` and the hysteretic amplitude, so those are solved by
 linear least squares inside the search over the few shape parameters (variable projection);
