@@ -174,3 +174,29 @@ def test_bouc_wen_state2_matches_ode_solver():
         got = bouc_wen_state2(x, beta, gamma)
         # x linear between samples vs the smooth drive: O(dt^2) apart; both saturate alike
         assert np.max(np.abs(got - ref.y[0])) < 2e-3 * np.max(np.abs(ref.y[0])), (beta, gamma)
+
+
+@pytest.mark.parametrize("periods", [0.0, 0.1])
+def test_bouc_wen_fit_recovers_known_law_and_smoothing(periods):
+    """A record made by a known n = 2 Bouc-Wen law (10 mm, 1 Hz, 1 kHz), smoothed by a known
+    centred moving average of 0 or 0.1 period: the fit recovers the smoothing (to 0.001
+    period) and every parameter (0.5 %; exact data, noise-free), NRMSE < 0.1 %."""
+    from damper.conditioning import condition
+    from damper.models import bouc_wen_state2
+    fs, f0 = 1000.0, 1.0
+    t = np.arange(0, 8, 1 / fs)
+    x = 10 * np.sin(2 * np.pi * f0 * t)
+    v = 20 * np.pi * np.cos(2 * np.pi * f0 * t)
+    beta, gamma = 0.05, 0.02            # 1/mm^2: z_max = (beta + gamma)^-1/2 = 3.78 mm
+    alpha, c, k = 0.1, 2e-3, 5e-3       # kN/mm, kN s/mm, kN/mm
+    force = 0.01 + k * x + c * v + alpha * bouc_wen_state2(x, beta, gamma)
+    force = moving_average(force, periods * fs / f0)
+    cond = condition(t, x, force, frequency_hz=f0)
+    fit = fit_force_law(t, x, force, cond, model="boucwen").fits["boucwen"]
+    p = fit.params
+    assert p["smoothing_s"] * f0 == pytest.approx(periods, abs=0.001), fit.summary()
+    truth = {"beta_1_mm2": beta, "gamma_1_mm2": gamma, "alpha_kN_mm": alpha, "c_Ns_mm": c * 1e3,
+             "K_kN_mm": k, "F0_kN": 0.01}
+    for name, value in truth.items():
+        assert p[name] == pytest.approx(value, rel=0.005), (name, fit.summary())
+    assert fit.nrmse < 0.001
