@@ -23,7 +23,7 @@ import scipy.optimize
 from labdata.errors import InputError
 
 __all__ = ["Location", "EventPicks", "locate", "locate_many", "pick_and_locate",
-           "travel_times_s"]
+           "scan_locate", "travel_times_s"]
 
 
 @dataclass
@@ -203,6 +203,91 @@ def locate(picks_s, positions_m, wave_speed_m_s, *, free=(True, True, True), fix
                     [c for c, rr in zip(ch, r) if abs(rr) > outlier_s], len(ch))
 
 
+def scan_locate(traces, positions_m, wave_speed_m_s, sampling_rate_hz, origin_sample, *,
+                origin_window_s=(-20e-6, 20e-6), free=(True, True, False), fixed=None,
+                region_m=None, grid_step_m=0.005, max_points=20000, sta_s=1e-6,
+                lta_s=20e-6, threshold=4.0, cap=25.0, first_onset_s=50e-6):
+    """First location by source scanning: stack each channel's onset function along the
+    P move-out of every grid point and take the best (point, origin time).
+
+    The onset function is the STA/LTA ratio (``sta_s`` ahead of a sample over ``lta_s``
+    before it, `acoustic.picking.sta_lta_ahead`), kept only where it exceeds
+    ``threshold`` and compressed to ``ln(ratio / threshold)`` (capped at ``cap``): a
+    noisy channel or a late S wave adds little, and no single channel decides. Unlike
+    the earliest threshold crossings, it does not need the first pick of each channel
+    to be the P. The origin is searched in ``origin_window_s`` around ``origin_sample``
+    (the record is cut with the event there), so that a later, larger event in the same
+    record is not taken instead.
+
+    Parameters
+    ----------
+    traces : dict
+        ``{channel: filtered samples}``, one rate, one start. [V]
+    positions_m : dict
+        ``{channel: (x, y, z)}``. [m]
+    wave_speed_m_s : float
+        P-wave speed. [m/s]
+    sampling_rate_hz : float
+        Sampling rate. [Hz]
+    origin_sample : int
+        Nominal event origin in the record. [samples]
+    origin_window_s : tuple of float
+        Origin times searched, relative to ``origin_sample``. [s]
+    free, fixed, region_m
+        As in `locate`.
+    grid_step_m : float
+        Grid spacing (coarsened so that the grid has at most ``max_points``). [m]
+    max_points : int
+        Most grid points. [-]
+    sta_s, lta_s : float
+        STA/LTA windows. [s]
+    threshold, cap : float
+        Onset-function threshold and cap (ratios). [-]
+
+    Returns
+    -------
+    tuple
+        ``(xyz_m, origin_s)``: the best grid point [m] and origin time from the record's
+        first sample [s].
+    """
+    from .picking import sta_lta_ahead
+    ids = [c for c in traces if c in positions_m]
+    if not ids:
+        raise InputError("scan_locate: no trace with sensor coordinates")
+    fs = float(sampling_rate_hz)
+    pos = np.array([positions_m[c] for c in ids], dtype=float)
+    free = np.asarray(free, bool)
+    base = np.zeros(3) if fixed is None else np.asarray(fixed, dtype=float).copy()
+    box = np.column_stack([pos.min(0), pos.max(0)]) if region_m is None else \
+        np.asarray(region_m, dtype=float).reshape(3, 2)
+    ext = np.where(free, box[:, 1] - box[:, 0], 0.0)
+    step = float(grid_step_m)
+    while np.prod(np.floor(ext[free] / step) + 1) > max_points:
+        step *= 1.25
+    axes = [np.linspace(box[i, 0], box[i, 1], int(np.floor(ext[i] / step)) + 1)
+            if free[i] else np.array([base[i]]) for i in range(3)]
+    g = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, 3)
+    shift = np.rint(np.linalg.norm(g[:, None, :] - pos[None], axis=2)
+                    / float(wave_speed_m_s) * fs).astype(int)          # (G, channels)
+    n = min(len(traces[c]) for c in ids)
+    t0 = np.arange(max(0, origin_sample + int(round(origin_window_s[0] * fs))),
+                   max(1, origin_sample + int(round(origin_window_s[1] * fs)) + 1))
+    stack = np.zeros((len(g), len(t0)))
+    ns, nl = max(1, int(round(sta_s * fs))), max(2, int(round(lta_s * fs)))
+    for k, c in enumerate(ids):
+        r = sta_lta_ahead(np.asarray(traces[c][:n], dtype=float), ns, nl)
+        cf = np.log(np.clip(r / threshold, 1.0, cap))
+        if first_onset_s is not None:
+            on = np.flatnonzero(cf[t0[0]:] > 0)
+            if on.size:
+                cf[t0[0] + on[0] + int(round(first_onset_s * fs)):] = 0.0
+        cf = np.concatenate([cf, [0.0]])                 # index n: beyond the record
+        idx = np.minimum(t0[None, :] + shift[:, k][:, None], n)
+        stack += cf[idx]
+    gi, ti = np.unravel_index(int(np.argmax(stack)), stack.shape)
+    return g[gi], float(t0[ti] / fs)
+
+
 @dataclass
 class EventPicks:
     """Picks and location of one event record (see `pick_and_locate`).
@@ -213,7 +298,9 @@ class EventPicks:
         One row per channel: ``channel``, ``first_pass_s`` (threshold + AIC),
         ``pick_s`` (AIC in the window the location predicts), ``predicted_s``,
         ``snr`` (RMS of 2 us after the pick over the noise), ``clear`` (snr >=
-        ``min_snr``: used in the final location), times from the record's first sample.
+        ``min_snr``: used in the final location), ``model_s`` (the final location's P
+        arrival), ``arrival_s`` (``pick_s`` where clear, else ``model_s``) and
+        ``arrival_from`` (``pick`` or ``model``); times from the record's first sample.
     location : Location
         From the clear picks.
     first_location : Location
@@ -228,14 +315,20 @@ class EventPicks:
 def pick_and_locate(stream, positions_m, wave_speed_m_s, *, origin_sample=0,
                     highpass_hz=300e3, k=8.0, n_first=6, window_s=(-10e-6, 5e-6),
                     min_snr=3.0, iterations=2, free=(True, True, False), fixed=None,
-                    region_m=None):
+                    region_m=None, first="scan", origin_window_s=(-20e-6, 20e-6)):
     """Pick the P arrivals of one multi-channel event record and locate it.
 
     1. Each trace is high-passed causally (`acoustic.picking.highpass_causal`); the
        noise RMS is the median-square of the samples before ``origin_sample``.
-    2. First pass: the first ``k``-sigma crossing after ``origin_sample``, refined by AIC.
-       On far sensors the P is often buried and this is the S wave: so only the
-       ``n_first`` earliest picks locate the source first (robust grid + least squares).
+    2. First pass: the first ``k``-sigma crossing after ``origin_sample``, refined by AIC
+       (column ``first_pass_s``). On far sensors the P is often buried and this is the S
+       wave or noise. The first location (``first="scan"``, the default) is therefore
+       found by source scanning (`scan_locate`: STA/LTA onsets stacked along the P
+       move-out, origin within ``origin_window_s`` of ``origin_sample``);
+       ``first="earliest"`` locates from the ``n_first`` earliest first-pass picks
+       instead (robust grid + least squares), which fails on weak events where the
+       second or third earliest crossing is already an S wave or noise (Okubo events
+       30 and 37).
     3. Each channel is re-picked by AIC in ``window_s`` around the predicted P arrival;
        the clear picks (onset SNR >= ``min_snr``) relocate the source; repeated
        ``iterations`` times.
@@ -265,6 +358,10 @@ def pick_and_locate(stream, positions_m, wave_speed_m_s, *, origin_sample=0,
         Re-pick / relocate rounds. [-]
     free, fixed, region_m
         As in `locate`.
+    first : str
+        ``"scan"`` or ``"earliest"``: how the first location is found (see 2.).
+    origin_window_s : tuple of float
+        Origin times the scan searches, relative to ``origin_sample``. [s]
 
     Returns
     -------
@@ -281,35 +378,61 @@ def pick_and_locate(stream, positions_m, wave_speed_m_s, *, origin_sample=0,
     y = {tr.id: highpass_causal(tr.data, fs, highpass_hz) for tr in stream
          if tr.id in positions_m}
     noise = {c: float(np.sqrt(np.median(y[c][:origin_sample] ** 2))) for c in ids}
-    first = {}
+    first_pick = {}
     for c in ids:
         p = threshold_aic_pick(y[c], noise[c], origin_sample, k)
-        first[c] = p / fs if p is not None else np.nan
-    early = sorted((c for c in ids if np.isfinite(first[c])), key=first.get)[:n_first]
-    loc0 = locate({c: first[c] for c in early}, positions_m, wave_speed_m_s, free=free,
-                  fixed=fixed, region_m=region_m)
-    loc = loc0
-    pick, snr, pred = {}, {}, {}
-    for _ in range(max(1, iterations)):
-        for c in ids:
-            tp = loc.origin_s + float(travel_times_s(loc.xyz_m, [positions_m[c]],
-                                                     wave_speed_m_s)[0])
-            pred[c] = tp
-            i0, i1 = int(round((tp + window_s[0]) * fs)), int(round((tp + window_s[1]) * fs))
-            if i0 < 1 or i1 > len(y[c]) or i1 - i0 < 8:
-                pick[c], snr[c] = np.nan, np.nan
-                continue
-            j = aic_pick(y[c], i0, i1)
-            pick[c], snr[c] = j / fs, onset_snr(y[c], j, noise[c], int(round(2e-6 * fs)))
-        clear = {c: pick[c] for c in ids if np.isfinite(pick[c]) and snr[c] >= min_snr}
-        if len(clear) >= int(np.sum(free)) + 2:
-            loc = locate(clear, positions_m, wave_speed_m_s, free=free, fixed=fixed,
-                         region_m=region_m)
-    table = pd.DataFrame({"channel": ids, "first_pass_s": [first[c] for c in ids],
+        first_pick[c] = p / fs if p is not None else np.nan
+    def scanned():
+        xyz0, t00 = scan_locate(y, positions_m, wave_speed_m_s, fs, origin_sample,
+                                origin_window_s=origin_window_s, free=free, fixed=fixed,
+                                region_m=region_m)
+        nan3 = np.full(3, np.nan)
+        return Location(xyz0, t00, float("nan"), nan3, float("nan"), {}, [], 0)
+
+    def earliest():
+        early = sorted((c for c in ids if np.isfinite(first_pick[c])),
+                       key=first_pick.get)[:n_first]
+        return locate({c: first_pick[c] for c in early}, positions_m, wave_speed_m_s,
+                      free=free, fixed=fixed, region_m=region_m)
+
+    def repick(loc):
+        pick, snr, pred = {}, {}, {}
+        for _ in range(max(1, iterations)):
+            for c in ids:
+                tp = loc.origin_s + float(travel_times_s(loc.xyz_m, [positions_m[c]],
+                                                         wave_speed_m_s)[0])
+                pred[c] = tp
+                i0 = int(round((tp + window_s[0]) * fs))
+                i1 = int(round((tp + window_s[1]) * fs))
+                if i0 < 1 or i1 > len(y[c]) or i1 - i0 < 8:
+                    pick[c], snr[c] = np.nan, np.nan
+                    continue
+                j = aic_pick(y[c], i0, i1)
+                pick[c], snr[c] = j / fs, onset_snr(y[c], j, noise[c], int(round(2e-6 * fs)))
+            clear = {c: pick[c] for c in ids if np.isfinite(pick[c]) and snr[c] >= min_snr}
+            if len(clear) >= int(np.sum(free)) + 2:
+                loc = locate(clear, positions_m, wave_speed_m_s, free=free, fixed=fixed,
+                             region_m=region_m)
+        return loc, pick, snr, pred
+
+    if first == "scan":
+        loc0 = scanned()
+    elif first == "earliest":
+        loc0 = earliest()
+    else:
+        raise InputError(f"first: expected 'scan' or 'earliest', got {first!r}")
+    loc, pick, snr, pred = repick(loc0)
+    table = pd.DataFrame({"channel": ids, "first_pass_s": [first_pick[c] for c in ids],
                           "pick_s": [pick[c] for c in ids],
                           "predicted_s": [pred[c] for c in ids],
                           "snr": [snr[c] for c in ids], "noise_rms_V": [noise[c] for c in ids]})
     table["clear"] = table["snr"] >= min_snr
+    # the final location's P arrival; where the onset is not clear (the P is buried in
+    # noise) the arrival is this model time, flagged, not an AIC pick in the noise
+    table["model_s"] = loc.origin_s + travel_times_s(
+        loc.xyz_m, [positions_m[c] for c in ids], wave_speed_m_s)
+    table["arrival_s"] = table["pick_s"].where(table["clear"], table["model_s"])
+    table["arrival_from"] = np.where(table["clear"], "pick", "model")
     return EventPicks(table, loc, loc0)
 
 

@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["aic_curve", "aic_pick"]
+__all__ = ["aic_curve", "aic_pick", "sta_lta_ahead"]
 
 
 def aic_curve(x):
@@ -138,3 +138,30 @@ def onset_snr(y, onset, noise_rms_v, n=20):
     seg = y[onset:onset + n]
     return float(np.sqrt(np.mean(seg * seg)) / noise_rms_v) if seg.size and noise_rms_v > 0 \
         else float("nan")
+
+
+def sta_lta_ahead(y, n_sta, n_lta):
+    """STA/LTA onset ratio: mean square of the ``n_sta`` samples from each sample over
+    that of the ``n_lta`` samples before it (fewer at the start; 0 at the first sample).
+
+    Parameters
+    ----------
+    y : numpy.ndarray
+        Filtered record. [V]
+    n_sta, n_lta : int
+        Window lengths. [samples]
+
+    Returns
+    -------
+    numpy.ndarray
+        Ratio per sample. [-]
+    """
+    e = np.asarray(y, dtype=float) ** 2
+    c = np.concatenate([[0.0], np.cumsum(e)])
+    n = e.size
+    i = np.arange(n)
+    sta = (c[np.minimum(i + n_sta, n)] - c[i]) / np.maximum(np.minimum(i + n_sta, n) - i, 1)
+    j = np.maximum(i - n_lta, 0)
+    lta = (c[i] - c[j]) / np.maximum(i - j, 1)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return np.where(lta > 0, sta / np.where(lta > 0, lta, 1.0), 0.0)

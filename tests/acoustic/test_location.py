@@ -112,3 +112,54 @@ def test_locate_many_solves_every_row_and_leaves_short_rows_unlocated():
     # exact picks with redundancy: zero residual and a zero standard error
     assert np.nanmax(r["residual_rms_s"]) < 1e-12
     assert np.nanmax(r["uncertainty_m"][good]) < 1e-6
+
+
+def test_sta_lta_ahead_against_a_hand_computation():
+    from acoustic.picking import sta_lta_ahead
+    y = np.array([1.0, 1.0, 1.0, 1.0, 3.0, 3.0, 3.0, 3.0])
+    r = sta_lta_ahead(y, 2, 4)
+    # at the step (sample 4): STA = mean(9, 9) = 9, LTA = mean(1, 1, 1, 1) = 1
+    assert r[4] == pytest.approx(9.0)
+    assert r[0] == 0.0                       # no samples before the first
+    assert r[2] == pytest.approx(1.0)        # (1 + 1) / 2 over (1 + 1) / 2
+    assert r[3] == pytest.approx((1 + 9) / 2 / 1.0)
+
+
+def _onset_record(rng, src, pos, v, fs, origin, n=3000, amp=None):
+    """Noise plus a decaying 1 MHz burst at each sensor's P arrival."""
+    t = np.arange(n) / fs
+    out = {}
+    for c, q in pos.items():
+        ta = origin + np.linalg.norm(np.asarray(q) - src) / v
+        x = rng.normal(0, 1e-3, n)
+        on = t >= ta
+        a = 0.1 if amp is None else amp[c]
+        x[on] += a * np.sin(2 * np.pi * 1e6 * (t[on] - ta)) * np.exp(-(t[on] - ta) / 20e-6)
+        out[c] = x
+    return out
+
+
+def test_scan_locate_finds_a_synthetic_source_on_a_fault_line():
+    """Sensors in two rows beside a 2 m fault, onsets at straight-ray P times: the scan's
+    grid point is within one grid step (5 mm) of the true source, the origin within the
+    travel time of a step (0.8 us) plus a sample."""
+    from acoustic.location import scan_locate
+    rng = np.random.default_rng(23)
+    fs, v = 10e6, 6200.0
+    pos = {f"S{i:02d}": (0.1 + 0.25 * i, 0.05 if i % 2 else -0.05, 0.07) for i in range(8)}
+    src = np.array([1.234, 0.0, 0.0])
+    y = _onset_record(rng, src, pos, v, fs, 100e-6)
+    xyz, t0 = scan_locate(y, pos, v, fs, 1000, region_m=[[0, 2], [-0.05, 0.05], [0, 0]])
+    assert abs(xyz[0] - src[0]) <= 0.005 + 1e-9
+    assert abs(t0 - 100e-6) <= 0.005 / v + 0.1e-6
+
+
+def test_pick_and_locate_rejects_an_unknown_first_location_method():
+    import obspy
+    from acoustic.location import pick_and_locate
+    st = obspy.Stream([obspy.Trace(np.zeros(2000, dtype=np.float32),
+                                   header={"station": f"S{i}", "sampling_rate": 1e7})
+                       for i in range(4)])
+    pos = {tr.id: (float(i), 0.0, 0.0) for i, tr in enumerate(st)}
+    with pytest.raises(InputError, match="first: expected 'scan' or 'earliest'"):
+        pick_and_locate(st, pos, 6200.0, origin_sample=1000, first="nearest")
