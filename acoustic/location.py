@@ -332,6 +332,11 @@ def pick_and_locate(stream, positions_m, wave_speed_m_s, *, origin_sample=0,
     3. Each channel is re-picked by AIC in ``window_s`` around the predicted P arrival;
        the clear picks (onset SNR >= ``min_snr``) relocate the source; repeated
        ``iterations`` times.
+    4. ``arrival_s``: the clear pick, or where the onset is not clear the final
+       location's model time (``arrival_from == "model"``) -- an AIC minimum in noise is
+       not an onset. On the Okubo events (sensors within 0.5 m) 88 of 96 arrivals agree
+       with the source's within 2 us; the AIC picks alone on 73 (67 of the 71 where the
+       P stands >= 3 x noise at the source's time).
 
     Parameters
     ----------

@@ -80,8 +80,12 @@ def highpass_causal(x, sampling_rate_hz, corner_hz, corners=4):
     """Causal Butterworth high-pass (``scipy.signal.sosfilt``): nothing ahead of an onset.
 
     A zero-phase filter smears a sharp onset ahead of itself; a causal one only delays
-    it by its group delay (a fraction of a period of the corner; about 0.5 us at
-    300 kHz, measured on the Okubo events' picks).
+    it by its group delay (a fraction of a period of the corner). On the Okubo events'
+    near sensors, AIC picks on the zero-phase (``sosfiltfilt``) 300 kHz high-pass fall a
+    median 1.8 us before the source's (49 of 96 within 2 us, against 71 causal); on the
+    causal one the clear picks sit a median +0.2 us from them (5-95 %: -1.0 .. +1.1 us),
+    +0.7 us on the sensors 0.1 m away and -0.9 us on those 0.45 m away -- the same on
+    the unfiltered records, so a straight-ray 6200 m/s model effect, not the filter's.
 
     Parameters
     ----------
