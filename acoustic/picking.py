@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["aic_curve", "aic_pick"]
+__all__ = ["aic_curve", "aic_pick", "sta_lta_ahead"]
 
 
 def aic_curve(x):
@@ -80,8 +80,12 @@ def highpass_causal(x, sampling_rate_hz, corner_hz, corners=4):
     """Causal Butterworth high-pass (``scipy.signal.sosfilt``): nothing ahead of an onset.
 
     A zero-phase filter smears a sharp onset ahead of itself; a causal one only delays
-    it by its group delay (a fraction of a period of the corner; about 0.5 us at
-    300 kHz, measured on the Okubo events' picks).
+    it by its group delay (a fraction of a period of the corner). On the Okubo events'
+    near sensors, AIC picks on the zero-phase (``sosfiltfilt``) 300 kHz high-pass fall a
+    median 1.8 us before the source's (49 of 96 within 2 us, against 71 causal); on the
+    causal one the clear picks sit a median +0.2 us from them (5-95 %: -1.0 .. +1.1 us),
+    +0.7 us on the sensors 0.1 m away and -0.9 us on those 0.45 m away -- the same on
+    the unfiltered records, so a straight-ray 6200 m/s model effect, not the filter's.
 
     Parameters
     ----------
@@ -138,3 +142,30 @@ def onset_snr(y, onset, noise_rms_v, n=20):
     seg = y[onset:onset + n]
     return float(np.sqrt(np.mean(seg * seg)) / noise_rms_v) if seg.size and noise_rms_v > 0 \
         else float("nan")
+
+
+def sta_lta_ahead(y, n_sta, n_lta):
+    """STA/LTA onset ratio: mean square of the ``n_sta`` samples from each sample over
+    that of the ``n_lta`` samples before it (fewer at the start; 0 at the first sample).
+
+    Parameters
+    ----------
+    y : numpy.ndarray
+        Filtered record. [V]
+    n_sta, n_lta : int
+        Window lengths. [samples]
+
+    Returns
+    -------
+    numpy.ndarray
+        Ratio per sample. [-]
+    """
+    e = np.asarray(y, dtype=float) ** 2
+    c = np.concatenate([[0.0], np.cumsum(e)])
+    n = e.size
+    i = np.arange(n)
+    sta = (c[np.minimum(i + n_sta, n)] - c[i]) / np.maximum(np.minimum(i + n_sta, n) - i, 1)
+    j = np.maximum(i - n_lta, 0)
+    lta = (c[i] - c[j]) / np.maximum(i - j, 1)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return np.where(lta > 0, sta / np.where(lta > 0, lta, 1.0), 0.0)
