@@ -12,6 +12,7 @@ recover. Exact solutions check the two kernels (moving average, Spencer model).
 import numpy as np
 import pytest
 import scipy.io
+from scipy.integrate import trapezoid  # np.trapezoid needs numpy >= 2.0
 
 from damper.analysis import analyze_record
 from damper.models import _Data, fit_force_law, moving_average, spencer_force, thesis_parameters
@@ -46,7 +47,7 @@ def test_moving_average_matches_trapezoid_weights_and_integral():
     assert np.allclose(got[w:-w], ref[w:-w], rtol=0, atol=1e-12)
     width, j = 7.3, 200
     s = np.linspace(j - width / 2, j + width / 2, 73001)
-    ref = np.trapezoid(np.interp(s, np.arange(len(a)), a), s) / width
+    ref = trapezoid(np.interp(s, np.arange(len(a)), a), s) / width
     assert moving_average(a, width)[j] == pytest.approx(ref, abs=1e-8)
     assert np.array_equal(moving_average(a, 0.0), a)
 
