@@ -43,7 +43,6 @@ column, which a field log has not), masked here by the same rules
 """
 from __future__ import annotations
 
-import hashlib
 import re
 from pathlib import Path
 
@@ -65,10 +64,6 @@ FIELD_EXCLUDE = (r"^rop", r"^torque", r"^depth", r"^n_rows", r"^run$", r"^interv
 _NOT_CANDIDATES = ("time", "depth", "rop", "torque")
 # where the reader's masking travels with the log (DataFrame.attrs)
 _ATTR = "field_log"
-
-
-def _sha256(path):
-    return hashlib.sha256(Path(path).read_bytes()).hexdigest()
 
 
 def _counts(info):
@@ -134,7 +129,8 @@ def _read_las(path):
           if f.severity == "warning" and f.code in ("las_header_line", "masked_values")]
     return pd.DataFrame(out), {"mnemonics": mnemonics, "null": null, "well": rec.meta.get("well"),
                                "masked": masked, "curves_not_used": not_used,
-                               "reader_qc": qc, "conversions": conv}
+                               "reader_qc": qc, "conversions": conv,
+                               "sha256": prov["sha256"]}   # the reader hashed the bytes
 
 
 def mask_depth_log(log, null=None):
@@ -207,7 +203,9 @@ def read_depth_log(path):
         except (pd.errors.ParserError, UnicodeDecodeError, pd.errors.EmptyDataError) as exc:
             raise FormatError(p, f"not a readable CSV table: {str(exc).splitlines()[0]}") \
                 from None
-        prov = {"mnemonics": {}, "null": None, "curves_not_used": {}, "reader_qc": []}
+        from ..provenance import sha256_file
+        prov = {"mnemonics": {}, "null": None, "curves_not_used": {}, "reader_qc": [],
+                "sha256": sha256_file(p)}
     depth = next((c for c in log.columns if re.fullmatch(r"depth_(m|ft|mm|in)", str(c))),
                  None)
     if depth is None:
@@ -221,7 +219,7 @@ def read_depth_log(path):
         log, prov["masked"] = mask_depth_log(log)
         prov["conversions"] = conv
     log.insert(0, "depth_m", d_m)
-    prov.update(source=str(p), sha256=_sha256(p), depth_column=depth)
+    prov.update(source=str(p), depth_column=depth)
     log.attrs[_ATTR] = {"masked": prov["masked"], "curves_not_used": prov["curves_not_used"],
                         "reader_qc": prov["reader_qc"]}
     return log, prov
