@@ -16,7 +16,8 @@ __all__ = ["PACKAGES", "sha256_file", "input_hashes", "package_versions", "colle
 
 # packages whose version can change a number in the report
 PACKAGES = ("bitrock", "numpy", "scipy", "pandas", "statsmodels", "obspy", "numba",
-            "matplotlib", "lasio", "npTDMS", "openpyxl", "patsy", "tqdm")
+            "matplotlib", "lasio", "npTDMS", "openpyxl", "odfpy", "vallenae", "h5py", "patsy",
+            "tqdm")
 
 
 def sha256_file(path) -> str:
