@@ -1,0 +1,21 @@
+"""Regenerate ``data/engine_reference.npz`` (run from the repository root):
+``python tests/dem/make_engine_reference.py``. Records the commit it ran on."""
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+
+HERE = Path(__file__).resolve().parent
+sys.path.insert(0, str(HERE))
+from engine_reference_cases import CASES, run_case  # noqa: E402
+
+commit = subprocess.run(["git", "rev-parse", "HEAD"], capture_output=True, text=True,
+                        cwd=HERE).stdout.strip()
+out = {"source_commit": np.array(commit)}
+for name in CASES:
+    r = run_case(name)
+    for k, v in r.items():
+        out[f"{name}/{k}"] = v
+    print(name, "broken", int(r["n_broken"]), "rebuilds", int(r["n_rebuilds"]))
+np.savez_compressed(HERE / "data" / "engine_reference.npz", **out)
