@@ -76,14 +76,26 @@ from .kernels.layout import (A_BREAK, A_EXTWORK, A_SOFT, A_FIXWORK, A_FRIC, A_FR
                              A_NBREAK, A_VISC,
                              A_VISCW, NACC, NS, S_ALPHA, S_DT, S_KN, S_KS, S_MU, S_MUR,
                              S_SKIN, S_STEPFRAC, S_TIME, S_ZN, S_ZS, ST_REBUILD, ST_UNSTABLE,
-                             WDX, WDY, WWORK, WZN, WZS, X, XREF, Y, YREF, B_GN, B_GS, B_GR,
+                             WDX, WDY, WWORK, X, XREF, Y, YREF,
                              FX, FY, MZ, FDX, FDY, FDZ, VX, VY, W, FIX_X, FIX_Y, FIX_ROT)
-from .kernels.step import active_contacts, advance, stiffness_sums, strain_energy
+from .kernels.layout import BLK, NCH, NG, NH, NC, NKA, NKB, NPR, NQ, NT, NTA, NX
+from .kernels.step import (active_contacts, advance, finish, prepare, stiffness_sums,
+                           strain_energy)
 from .params import ContactParams, DampingParams
 from .state import MODE_SHEAR, MODE_TENSION, State
 from .walls import Walls
 
 __all__ = ["Simulation"]
+
+
+def _aligned_zeros(shape, align=64):
+    """Zeroed float64 array whose data start on an `align`-byte boundary (a packed
+    row of 8 doubles is then exactly one cache line). [-]"""
+    shape = tuple(int(s) for s in shape)
+    count = int(np.prod(shape)) if shape else 1
+    raw = np.zeros(count + align // 8, dtype=np.float64)
+    off = (-raw.ctypes.data % align) // 8
+    return raw[off:off + count].reshape(shape)
 
 
 class Simulation:
@@ -180,8 +192,18 @@ class Simulation:
         self.step_count = 0
         self._acc = np.zeros(NACC)
         n = state.n
-        self._fbuf = np.zeros((self._nchunk, 3, n))
-        self._ensure_buffers()
+        # kernel-private packed blocks (`dem.kernels.layout`): the gather block, the
+        # chunks' force buffers (one 64-byte line per particle each), the work chunks
+        self._Q = _aligned_zeros((n, NQ))
+        self._G = _aligned_zeros((self._nchunk, n, NG))
+        self._CH = np.zeros((self._nchunk, NCH), dtype=np.int64)
+        self._TA = _aligned_zeros((self._nchunk, NTA * BLK))
+        self._TB = _aligned_zeros((self._nchunk, NT * BLK))
+        self._KA = _aligned_zeros((self._nchunk, NKA * BLK))
+        self._KB = _aligned_zeros((self._nchunk, NKB * BLK))
+        self._bonds_packed_for = None
+        self._prof = np.zeros((0, NPR), dtype=np.int64)
+        self._corder = np.zeros(0, dtype=np.int64)
         self._ebuf = np.zeros((self._nchunk, NACC))
         self._dbuf = np.zeros((self._nchunk, 2))
         self._rowstart = np.zeros(n + 1, dtype=np.int64)
@@ -210,7 +232,7 @@ class Simulation:
         st = self.state
         P = st.P
         n = st.n
-        if self._fbuf.shape[2] != n:
+        if self._Q.shape[0] != n:
             raise DemError("Simulation: the number of particles changed; build a new Simulation")
         x, y, r = P[X], P[Y], st.r_m
         rowstart, pi, pj = build_pairs(x, y, r, self.skin_m)
@@ -229,6 +251,9 @@ class Simulation:
             else:
                 self._cfs = np.zeros(cp.size)
             self._wrow, self._cw, self._cp = wrow, cw, cp
+            # the candidates in particle order (walls ascending for one particle): each
+            # work chunk takes those of its own particles
+            self._corder = np.argsort(cp, kind="stable").astype(np.int64)
             WF[WDX] = 0.0
             WF[WDY] = 0.0
         self._wbuf = np.zeros((self._nchunk, nw, 4))
@@ -254,23 +279,12 @@ class Simulation:
         self._injected_J += (after.kinetic_J + after.strain_J) - self._end_J
         self._end_J = after.kinetic_J + after.strain_J
 
-    def _ensure_buffers(self):
-        # dashpot forces get their own rows only when some dashpot exists
-        st = self.state
-        vis = (self._S[S_ZN] > 0 or self._S[S_ZS] > 0
-               or bool(np.any(self.walls.F[[WZN, WZS]] > 0))
-               or bool(len(st.bonds) and np.any(st.bonds.F[[B_GN, B_GS, B_GR]] > 0)))
-        rows = 6 if vis else 3
-        if self._fbuf.shape[1] != rows:
-            self._fbuf = np.zeros((self._nchunk, rows, st.n))
-
     def _threads_now(self):
         if self.threads is not None:
             return self.threads
         return 1 if self.state.n < self.PARALLEL_MIN_N else get_threads()
 
     def _call(self, nsteps, mode):
-        self._ensure_buffers()
         want = self._threads_now()
         old = get_threads()
         if want != old:
@@ -281,13 +295,36 @@ class Simulation:
             if want != old:
                 set_threads(old)
 
+    def _bond_blocks(self):
+        """The packing order of the bonds (by lower particle index, then index) and
+        the packed blocks, rebuilt when the bond table changed."""
+        b = self.state.bonds
+        key = (id(b), len(b), id(b.F), id(b.I))
+        if self._bonds_packed_for != key:
+            lo = np.minimum(b.i, b.j)
+            self._border = np.lexsort((np.arange(len(b)), lo)).astype(np.int64)
+            nb = len(b)
+            self._BH = _aligned_zeros((NH, nb))
+            self._BC = _aligned_zeros((NC, nb))
+            self._BX = np.zeros((NX, nb), dtype=np.int64)
+            self._bonds_packed_for = key
+        return self._border, self._BH, self._BC, self._BX
+
     def _advance_kernel(self, nsteps, mode):
         st = self.state
         b = st.bonds
         E = self._no_ext if self._ext is None else self._ext
-        out = advance(int(nsteps), int(mode), int(self.step_count), st.P, st.fixed, b.F, b.I,
-                      self._pi, self._pj, self._pfs, self._pmr, self.walls.F, self._cp,
-                      self._cw, self._cfs, self._S, self._fbuf, self._wbuf, self._ebuf, self._dbuf, E)
+        border, BH, BC, BX = self._bond_blocks()
+        nbl = prepare(st.P, b.F, b.I, border, self._Q, BH, BC, BX, self._CH, self._rowstart,
+                      self._pj, self._cp, self._corder)
+        try:
+            out = advance(int(nsteps), int(mode), int(self.step_count), st.P, st.fixed, self._Q,
+                          self._G, BH, BC, BX, self._TA, self._TB, self._KA, self._KB, b.F, b.I, self._CH, self._pi, self._pj,
+                          self._pfs, self._pmr, self.walls.F, self._cp, self._cw, self._cfs,
+                          self._corder, self._S, self._wbuf, self._ebuf, self._dbuf, E,
+                          self._prof)
+        finally:
+            finish(b.F, BH, BC, BX, nbl)
         if self._ext is not None:
             self._ext_applied[:] = E
         return out

@@ -16,7 +16,6 @@ from ..state import (X, Y, VX, VY, TH, W, R, M, IM, I, II, FX, FY, MZ, FDX, FDY,
  WDX, WDY, WFVX, WFVY) = range(20)
 NWF = 20
 
-__all__ = [n for n in dir() if n.isupper()]  # re-exported rows, used by the kernels
 
 # energy accumulators (J) and counters
 # A_VISC: minus the work of all dashpot forces on the particles; A_VISCW: work of
@@ -33,3 +32,57 @@ NS = 11
 
 # status codes of advance()
 ST_DONE, ST_REBUILD, ST_UNSTABLE = 0, 1, 2
+
+# ---- kernel-private packed layouts (issue 26): one cache line per particle and per
+# bond for the gathers and scatters of the force loops; built by `step.prepare` at the
+# start of every `advance` call from the public arrays, which stay the master copy
+# gather block Q (n, NQ): position, velocity, radius, mass of each particle
+QX, QY, QVX, QVY, QW, QR, QM = range(7)
+NQ = 8
+# force buffers G (nchunk, n, NG): contact + bond + wall force and moment, and the
+# dashpot part of each kept apart for the energy balance
+GFX, GFY, GMZ, GVX, GVY, GVZ = range(6)
+NG = 8
+# packed bond blocks, rows of the intact bonds in packing order (structure of arrays, so
+# the vectorised stage of `step._bond_forces` reads each row contiguously):
+# BH (NH, nb): stiffness, state, strength terms of the criteria, dashpots, kappa_f, the
+# criterion (H_CRIT 0 Potyondy-Cundall, 1 BPM additive); sai = sigma_c A I, cai = c A I,
+# scai = sigma_c c A I
+(H_KN, H_KS, H_KB, H_FN, H_FS, H_M, H_INERT, H_RAD, H_AREA, H_SAI, H_CAI, H_TANPHI,
+ H_GN, H_GS, H_GR, H_KF, H_SIGC, H_COH, H_SCAI, H_CRIT) = range(20)
+NH = 20
+# BC (NC, nb): the softening state
+C_KAPPA, C_ESOFT = range(2)
+NC = 2
+# BX (NX, nb): particles (X_I = -1 once broken), public bond index
+X_I, X_J, X_B = range(3)
+NX = 3
+# flat stage buffers of the vectorised bond loop, row r of bond t at r * BLK + t:
+# TA (NTA * BLK): the gathered particle data; TB (NT * BLK): the trial state and the
+# force components to scatter
+T_DX, T_DY, T_RI, T_RJ, T_WI, T_WJ, T_DVX, T_DVY = range(8)
+NTA = 8
+(T_FX, T_FY, T_MZI, T_MZJ, T_GX, T_GY, T_GZI, T_GZJ, T_FN, T_FS, T_M, T_SLOW) = range(12)
+NT = 12
+# flat stage buffers of the vectorised kick (`step._kick_block`): KA (NKA * BLK) the
+# summed forces, dashpot forces and external loads; KB (NKB * BLK) the new velocities,
+# positions, local damping forces, work terms, step length and displacement
+K_FX, K_FY, K_MZ, K_GX, K_GY, K_GZ, K_E0, K_E1, K_E2 = range(9)
+NKA = 9
+(K_VX, K_VY, K_W, K_X, K_Y, K_TH, K_FDX, K_FDY, K_FDZ, K_WL, K_WF, K_WV, K_WE, K_SD,
+ K_D2) = range(15)
+NKB = 15
+#: bonds (particles) per block of the vectorised bond loop (kick)
+BLK = 64
+# work chunks CH (nchunk, NCH): particle range [CH_A, CH_B), pairs [CH_P0, CH_P1),
+# packed bonds [CH_B0, CH_B1), wall candidates (in particle order) [CH_W0, CH_W1),
+# highest particle index the chunk's forces touch (CH_HI)
+CH_A, CH_B, CH_P0, CH_P1, CH_B0, CH_B1, CH_W0, CH_W1, CH_HI = range(9)
+NCH = 10
+# profile rows (kernel ticks per phase, `advance(..., prof)`): per chunk, and the
+# master thread's region times in the last row
+(PR_PAIRS, PR_BONDS, PR_WALLS, PR_KICK, PR_FORCE_REGION, PR_KICK_REGION, PR_SERIAL,
+ PR_STEPS) = range(8)
+NPR = 8
+
+__all__ = [n for n in dir() if n.isupper()]  # every layout constant, used by the kernels
