@@ -37,12 +37,20 @@ import numpy as np
 from .bonds import add_bonds
 from .engine import Simulation
 from .errors import DemError
-from .jit import get_threads, set_threads
+from .jit import get_threads, njit, pnjit, prange, set_threads
+from .kernels.layout import (NPR, PR_BONDS, PR_FORCE_REGION, PR_KICK, PR_KICK_REGION,
+                             PR_PAIRS, PR_SERIAL, PR_STEPS, PR_WALLS)
+from .kernels.ticks import profiling_supported, ticks
 from .params import BondParams, ContactParams, DampingParams, restitution_to_damping_ratio
 from .state import State
 from .walls import Walls
+from .kernels.layout import B_KAPPAF as _B_KAPPAF, S_MUR as _S_MUR
 
-__all__ = ["BenchCase", "peer_case", "time_engine", "parse_lammps_log", "PEER_STEPS"]
+__all__ = ["BenchCase", "peer_case", "time_engine", "parse_lammps_log", "PEER_STEPS",
+           "step_bytes", "triad_bandwidth", "PROFILE_PHASES"]
+
+#: phases of the step profile (`time_engine(profile=True)`), in print order
+PROFILE_PHASES = ("pairs", "bonds", "walls", "kick", "wait", "serial", "rebuild", "other")
 
 #: step counts of the peer definition, by particle count
 PEER_STEPS = {5000: 20000, 20000: 5000}
@@ -116,7 +124,13 @@ def peer_case(x_m, y_m, r_m, pairs, doc_m=3e-3, speed_m_s=5.0, dt_s=2e-8,
     return BenchCase(st, walls, cp, DampingParams(0.0), float(dt_s), W, H)
 
 
-def time_engine(make_case, n_steps: int, threads: int, warmup_steps: int = 20) -> dict:
+@njit
+def _read_ticks():
+    return ticks()
+
+
+def time_engine(make_case, n_steps: int, threads: int, warmup_steps: int = 20,
+                profile: bool = False) -> dict:
     """Time `n_steps` steps of a fresh case on `threads` Numba threads.
 
     Parameters
@@ -129,20 +143,33 @@ def time_engine(make_case, n_steps: int, threads: int, warmup_steps: int = 20) -
         Numba threads. [-]
     warmup_steps : int
         Untimed steps on a separate case first (compilation, caches). [-]
+    profile : bool
+        Also split the run's time by phase (`PROFILE_PHASES`) with the CPU's cycle
+        counter, read a few times per step inside the kernels (x86-64 only). [-]
 
     Returns
     -------
     dict
         ``n_particles, n_bonds, bonds_per_particle, steps, threads, seconds,
-        particle_steps_per_s, bonds_broken, rebuilds, energy_residual_fraction``.
+        particle_steps_per_s, bonds_broken, rebuilds, energy_residual_fraction,
+        bytes_per_particle_step`` (`step_bytes`) and, with `profile`, ``profile``:
+        seconds per phase, a dict. Phases: ``pairs``, ``bonds``, ``walls``, ``kick``
+        (the busy time of the work chunks, averaged over them), ``wait`` (time the
+        chunks of a parallel region wait for the slowest), ``serial`` (walls, clock,
+        stability and skin checks between the regions), ``rebuild`` (neighbour and
+        wall lists), ``other`` (the rest: packing the kernel blocks, the energy
+        checks, Python).
     """
     if threads < 1:
         raise DemError(f"time_engine: threads={threads} must be >= 1")
+    if profile and not profiling_supported():
+        raise DemError("time_engine: the step profile reads the x86-64 cycle counter; "
+                       "this CPU is not x86-64")
     old = get_threads()
     set_threads(threads)
     try:
-        # one work chunk per thread: the reduction over chunk buffers is the only
-        # cost of the race-free force accumulation
+        # one work chunk per thread: the chunks' force buffers are then summed only
+        # where two chunks' particles meet
         if warmup_steps:
             c = make_case()
             Simulation(c.state, c.contact, c.walls, c.damping, dt_s=c.dt_s, threads=threads,
@@ -150,19 +177,130 @@ def time_engine(make_case, n_steps: int, threads: int, warmup_steps: int = 20) -
         c = make_case()
         sim = Simulation(c.state, c.contact, c.walls, c.damping, dt_s=c.dt_s, threads=threads,
                          n_chunks=threads)
+        rebuild_s = [0.0]
+        if profile:
+            sim._prof = np.zeros((threads + 1, NPR), dtype=np.int64)
+            inner = sim._rebuild
+
+            def timed_rebuild():
+                t = time.perf_counter()
+                inner()
+                rebuild_s[0] += time.perf_counter() - t
+            sim._rebuild = timed_rebuild
+        k0 = _read_ticks() if profile else 0
         t0 = time.perf_counter()
         sim.run(int(n_steps))
         sec = time.perf_counter() - t0
+        k1 = _read_ticks() if profile else 0
     finally:
         set_threads(old)
     e = sim.energy()
     n = c.state.n
     nb = len(c.state.bonds)
-    return {"n_particles": n, "n_bonds": nb, "bonds_per_particle": 2.0 * nb / n,
-            "steps": int(n_steps), "threads": int(threads), "seconds": sec,
-            "particle_steps_per_s": n * n_steps / sec, "bonds_broken": sim.n_bonds_broken,
-            "rebuilds": sim.n_rebuilds,
-            "energy_residual_fraction": e.residual_J / max(e.boundary_work_J, 1e-300)}
+    out = {"n_particles": n, "n_bonds": nb, "bonds_per_particle": 2.0 * nb / n,
+           "steps": int(n_steps), "threads": int(threads), "seconds": sec,
+           "particle_steps_per_s": n * n_steps / sec, "bonds_broken": sim.n_bonds_broken,
+           "rebuilds": sim.n_rebuilds,
+           "energy_residual_fraction": e.residual_J / max(e.boundary_work_J, 1e-300),
+           "bytes_per_particle_step": step_bytes(sim)["per_particle_step"]}
+    if profile:
+        out["profile"] = _profile_seconds(sim._prof, (k1 - k0) / sec, sec, rebuild_s[0])
+    return out
+
+
+def _profile_seconds(prof, rate_hz, total_s, rebuild_s):
+    """Seconds per phase from the kernels' tick counters (rows: chunks, then the master)."""
+    nch = prof.shape[0] - 1
+    busy = prof[:nch].astype(np.float64) / rate_hz
+    master = prof[nch].astype(np.float64) / rate_hz
+    out = {"pairs": float(busy[:, PR_PAIRS].mean()), "bonds": float(busy[:, PR_BONDS].mean()),
+           "walls": float(busy[:, PR_WALLS].mean()), "kick": float(busy[:, PR_KICK].mean())}
+    force_busy = busy[:, PR_PAIRS] + busy[:, PR_BONDS] + busy[:, PR_WALLS]
+    out["wait"] = float(max(master[PR_FORCE_REGION] - force_busy.mean(), 0.0)
+                        + max(master[PR_KICK_REGION] - busy[:, PR_KICK].mean(), 0.0))
+    out["serial"] = float(master[PR_SERIAL])
+    out["rebuild"] = float(rebuild_s)
+    out["other"] = float(max(total_s - sum(out.values()), 0.0))
+    out["steps_counted"] = int(prof[nch, PR_STEPS])
+    out["tick_rate_hz"] = float(rate_hz)
+    return out
+
+
+def step_bytes(sim) -> dict:
+    """Bytes one time step reads and writes in the arrays it touches, each counted
+    once per step (the traffic if nothing stayed in cache between steps).
+
+    Counted: the particle rows of ``State.P`` the step reads (21 of 22) and writes
+    (6: velocities, positions, rotation; the 9 force rows are stored on a call's
+    last step only), the fixed flags, the gather block and force buffers, the packed
+    bond rows (16 read, 3 written; the 3 softening rows when a bond softens), the bond
+    particle indices, the pair list (indices read, shear force read and written, the
+    rolling moment too when rolling resistance is on), the wall candidates and the
+    external loads if set. The per-block stage buffers (a few kB, in L1) are not
+    counted.
+
+    Returns
+    -------
+    dict
+        ``read``, ``written``, ``total`` per step and ``per_particle_step``. [B]
+    """
+    n = sim.state.n
+    b = sim.state.bonds
+    nb = b.n_intact
+    npair = int(sim._pi.size)
+    ncand = int(sim._cp.size)
+    soft = bool(len(b) and np.any(b.F[_B_KAPPAF] > 0))
+    rolling = sim._S[_S_MUR] > 0.0
+    d = 8
+    read = (21 * d + 1 + 7 * d + sim._nchunk * 6 * d) * n      # P rows, fixed, Q, G
+    written = (6 * d + 5 * d + sim._nchunk * 6 * d) * n        # P rows, Q, G (zeroed)
+    read += (16 * d + 2 * d) * nb + (3 * d if soft else 0) * nb  # bond rows, indices
+    written += 3 * d * nb + (2 * d if soft else 0) * nb
+    read += (2 * d + d + (d if rolling else 0)) * npair          # pi, pj, shear (rolling)
+    written += (d + (d if rolling else 0)) * npair
+    read += 4 * d * ncand                                        # cp, cw, cfs, order
+    written += d * ncand
+    if sim.has_external_loads:
+        read += 3 * d * n
+    return {"read": read, "written": written, "total": read + written,
+            "per_particle_step": (read + written) / n}
+
+
+@pnjit
+def _triad(a, b, c, s, nchunk):
+    n = a.size
+    for k in prange(nchunk):
+        for i in range((k * n) // nchunk, ((k + 1) * n) // nchunk):
+            a[i] = b[i] + s * c[i]
+
+
+def triad_bandwidth(threads: int, n_elements: int = 1 << 23, repeats: int = 5) -> float:
+    """Memory bandwidth by a STREAM-like triad ``a = b + s c`` on `threads` threads.
+
+    Three float64 arrays of `n_elements` each (64 MiB each by default, together six
+    times a 32 MiB L3, so the triad runs from memory); the best of `repeats`
+    timings; STREAM's count of 24 bytes per element (two reads, one write; the
+    write-allocate read is not counted). [B/s]
+    """
+    if threads < 1 or n_elements < 1 or repeats < 1:
+        raise DemError("triad_bandwidth: threads, n_elements and repeats must be >= 1")
+    old = get_threads()
+    set_threads(threads)
+    try:
+        a = np.zeros(n_elements)
+        b = np.ones(n_elements)
+        c = np.full(n_elements, 2.0)
+        _triad(a, b, c, 3.0, threads)
+        best = math.inf
+        for _ in range(repeats):
+            t0 = time.perf_counter()
+            _triad(a, b, c, 3.0, threads)
+            best = min(best, time.perf_counter() - t0)
+    finally:
+        set_threads(old)
+    if not np.all(a[:: max(1, n_elements // 97)] == 7.0):
+        raise DemError("triad_bandwidth: the triad computed a wrong result")
+    return 24.0 * n_elements / best
 
 
 def parse_lammps_log(text: str) -> dict:

@@ -14,11 +14,17 @@ from __future__ import annotations
 import functools
 import os
 
-# GNU OpenMP threads spin while they wait for work; on a machine shared by more
-# runnable processes than cores this made a 2-thread step 10x slower than one
-# thread (measured). Sleeping waits cost a few microseconds per parallel region
-# instead. Set OMP_WAIT_POLICY=ACTIVE before importing dem to choose spinning.
-os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
+# How GNU OpenMP threads wait between the step's two parallel regions (measured on
+# the 5k benchmark and an empty-region loop, 2 cores): sleeping at once
+# (OMP_WAIT_POLICY=PASSIVE) costs about 60 us per region to wake the other thread,
+# more than half a step, so two threads ran slower than one; spinning without end
+# (ACTIVE, or libgomp's default of 300000 spins) is fastest on an idle machine but
+# made a 2-thread step up to 10x slower than one thread on a machine shared by more
+# runnable processes than cores. A bounded spin (GOMP_SPINCOUNT spins, a few
+# milliseconds at most, then sleep) keeps the idle speed and bounds the loss under
+# load. Set OMP_WAIT_POLICY or GOMP_SPINCOUNT before importing dem to choose otherwise.
+if "OMP_WAIT_POLICY" not in os.environ:
+    os.environ.setdefault("GOMP_SPINCOUNT", "300000")
 
 import numba  # noqa: E402
 

@@ -2,6 +2,10 @@
 import os
 
 os.environ.setdefault("MPLBACKEND", "Agg")
+# The suite runs on every core at once (pytest-xdist) and times nothing: OpenMP threads
+# that wait should sleep at once rather than spin (dem.jit's default spins for speed on
+# an idle machine; on an oversubscribed one spinning threads take each other's cores).
+os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
 
 import numpy as np  # noqa: E402
 import pytest  # noqa: E402

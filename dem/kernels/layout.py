@@ -45,15 +45,16 @@ GFX, GFY, GMZ, GVX, GVY, GVZ = range(6)
 NG = 8
 # packed bond blocks, rows of the intact bonds in packing order (structure of arrays, so
 # the vectorised stage of `step._bond_forces` reads each row contiguously):
-# BH (NH, nb): stiffness, state, strength terms of the criteria, dashpots, kappa_f, the
-# criterion (H_CRIT 0 Potyondy-Cundall, 1 BPM additive); sai = sigma_c A I, cai = c A I,
-# scai = sigma_c c A I
-(H_KN, H_KS, H_KB, H_FN, H_FS, H_M, H_INERT, H_RAD, H_AREA, H_SAI, H_CAI, H_TANPHI,
- H_GN, H_GS, H_GR, H_KF, H_SIGC, H_COH, H_SCAI, H_CRIT) = range(20)
-NH = 20
-# BC (NC, nb): the softening state
-C_KAPPA, C_ESOFT = range(2)
-NC = 2
+# BH (NH, nb): stiffness, state, geometry, the three strength terms of the bond's
+# criterion, dashpots and H_FLAG (0: Potyondy-Cundall, 1: BPM additive, + 2 when the bond
+# softens). Potyondy-Cundall: C1 = sigma_c A I, C2 = c A I, C3 = tan phi; BPM additive:
+# C1 = sigma_c c A I, C2 = c, C3 = sigma_c (16 rows: 128 bytes a bond and step)
+(H_KN, H_KS, H_KB, H_FN, H_FS, H_M, H_INERT, H_RAD, H_AREA, H_C1, H_C2, H_C3, H_GN, H_GS,
+ H_GR, H_FLAG) = range(16)
+NH = 16
+# BC (NC, nb): the softening ratio and state, read by the scalar path only
+C_KF, C_KAPPA, C_ESOFT = range(3)
+NC = 3
 # BX (NX, nb): particles (X_I = -1 once broken), public bond index
 X_I, X_J, X_B = range(3)
 NX = 3

@@ -48,9 +48,8 @@ import numpy as np
 from ..jit import njit, pnjit, prange
 from .ticks import ticks
 from .layout import (QX, QY, QVX, QVY, QW, QR, QM, GFX, GFY, GMZ, GVX, GVY, GVZ,
-                     H_KN, H_KS, H_KB, H_FN, H_FS, H_M, H_INERT, H_RAD, H_AREA, H_SAI, H_CAI,
-                     H_TANPHI, H_GN, H_GS, H_GR, H_KF, H_SIGC, H_COH, H_SCAI, H_CRIT, C_KAPPA,
-                     C_ESOFT, X_I, X_J, X_B, T_DX, T_DY, T_RI, T_RJ, T_WI, T_WJ, T_DVX, T_DVY,
+                     H_KN, H_KS, H_KB, H_FN, H_FS, H_M, H_INERT, H_RAD, H_AREA,
+                     H_C1, H_C2, H_C3, H_GN, H_GS, H_GR, H_FLAG, C_KF, C_KAPPA, C_ESOFT, X_I, X_J, X_B, T_DX, T_DY, T_RI, T_RJ, T_WI, T_WJ, T_DVX, T_DVY,
                      T_FX, T_FY, T_MZI, T_MZJ, T_GX, T_GY, T_GZI, T_GZJ, T_FN, T_FS, T_M,
                      T_SLOW, BLK, K_FX, K_FY, K_MZ, K_GX, K_GY, K_GZ, K_E0, K_E1, K_E2,
                      K_VX, K_VY, K_W, K_X, K_Y, K_TH, K_FDX, K_FDY, K_FDZ, K_WL, K_WF, K_WV,
@@ -325,12 +324,16 @@ def _bond_forces(k0, k1, Q, F, BH, BC, BX, BF, BI, TA, TB, e, dti, step, time):
             mra = abs(mb) * BH[H_RAD, k] * BH[H_AREA, k]
             sai = fn * inert + mra
             afs = abs(fs) * inert
-            pc = (sai >= BH[H_SAI, k]) | (afs >= BH[H_CAI, k] - sai * BH[H_TANPHI, k])
-            tens = (max(fn, 0.0) * inert + mra) * BH[H_COH, k]
-            shr = afs * BH[H_SIGC, k]
-            bpm = tens + shr >= BH[H_SCAI, k]
-            fails = bpm if BH[H_CRIT, k] != 0.0 else pc
-            slow = fails | (BH[H_KF, k] > 0.0) | (d == 0.0) | (BX[X_I, k] < 0)
+            c1 = BH[H_C1, k]
+            c2 = BH[H_C2, k]
+            c3 = BH[H_C3, k]
+            flag = BH[H_FLAG, k]
+            # both brittle criteria on the bond's three strength terms, then the right one
+            pc = (sai >= c1) | (afs >= c2 - sai * c3)
+            tens = (max(fn, 0.0) * inert + mra) * c2
+            bpm = tens + afs * c3 >= c1
+            fails = bpm if flag == 1.0 else pc
+            slow = fails | (flag >= 2.0) | (d == 0.0) | (BX[X_I, k] < 0)
             TB[T_SLOW * BLK + t] = 1.0 if slow else 0.0
             TB[T_FN * BLK + t] = fn
             TB[T_FS * BLK + t] = fs
@@ -391,8 +394,8 @@ def _bond_scalar(k, Q, F, BH, BC, BX, BF, BI, e, dti, step, time):
     # sigma A I = Fn I + |M| Rb A,  tau A I = |Fs| I
     inert = BH[H_INERT, k]
     mra = abs(mb) * BH[H_RAD, k] * BH[H_AREA, k]
-    kf = BH[H_KF, k]
-    bpm = BH[H_CRIT, k] != 0.0
+    kf = BC[C_KF, k]
+    bpm = BH[H_FLAG, k] == 1.0 or BH[H_FLAG, k] == 3.0
     # sd: the factor (1 - D) on a softening bond's trial forces; exactly 1 for a
     # brittle bond (x 1.0 is exact, so the brittle path is bit-identical)
     sd = 1.0
@@ -405,17 +408,17 @@ def _bond_scalar(k, Q, F, BH, BC, BX, BF, BI, e, dti, step, time):
         # damage from its history, forces (1 - D) x trial (see the module doc)
         if not bpm:
             sai = fn * inert + mra
-            pt = sai / BH[H_SAI, k]
+            pt = sai / BH[H_C1, k]
             # Mohr-Coulomb as (tau + sigma tan phi) / c: 1 on the brittle bond's
             # surface and linear in the trial state (tau / (c - sigma tan phi) would
             # blow up at sigma = c / tan phi while a pure-tension bond softens)
-            ps = (abs(fs) * inert + sai * BH[H_TANPHI, k]) / BH[H_CAI, k]
+            ps = (abs(fs) * inert + sai * BH[H_C3, k]) / BH[H_C2, k]
             phi = max(pt, ps)
             smode = 1 if pt >= ps else 2
         else:
-            tens = (max(fn, 0.0) * inert + mra) * BH[H_COH, k]
-            shr = abs(fs) * inert * BH[H_SIGC, k]
-            phi = (tens + shr) / BH[H_SCAI, k]
+            tens = (max(fn, 0.0) * inert + mra) * BH[H_C2, k]
+            shr = abs(fs) * inert * BH[H_C3, k]
+            phi = (tens + shr) / BH[H_C1, k]
             smode = 1 if tens >= shr else 2
         k0v = BC[C_KAPPA, k]
         d0 = 0.0 if k0v <= 1.0 else kf * (k0v - 1.0) / (k0v * (kf - 1.0))
@@ -439,14 +442,14 @@ def _bond_scalar(k, Q, F, BH, BC, BX, BF, BI, e, dti, step, time):
     else:
         if not bpm:
             sai = fn * inert + mra
-            if sai >= BH[H_SAI, k]:
+            if sai >= BH[H_C1, k]:
                 mode = 1
-            elif abs(fs) * inert >= BH[H_CAI, k] - sai * BH[H_TANPHI, k]:
+            elif abs(fs) * inert >= BH[H_C2, k] - sai * BH[H_C3, k]:
                 mode = 2
         else:
-            tens = (max(fn, 0.0) * inert + mra) * BH[H_COH, k]
-            shr = abs(fs) * inert * BH[H_SIGC, k]
-            if tens + shr >= BH[H_SCAI, k]:
+            tens = (max(fn, 0.0) * inert + mra) * BH[H_C2, k]
+            shr = abs(fs) * inert * BH[H_C3, k]
+            if tens + shr >= BH[H_C1, k]:
                 mode = 1 if tens >= shr else 2
         if mode != 0:
             eb = 0.5 * (fn * fn / kn + fs * fs / ks + mb * mb / kb)
@@ -599,17 +602,21 @@ def prepare(P, BF, BI, border, Q, BH, BC, BX, CH, rowstart, pj, cp, corder):
         BH[H_INERT, nbl] = inert
         BH[H_RAD, nbl] = BF[B_RAD, b]
         BH[H_AREA, nbl] = area
-        BH[H_SAI, nbl] = sigc * ai
-        BH[H_CAI, nbl] = coh * ai
-        BH[H_TANPHI, nbl] = BF[B_TANPHI, b]
+        kf = BF[B_KAPPAF, b]
+        if BI[B_CRIT, b] == 0:
+            BH[H_C1, nbl] = sigc * ai
+            BH[H_C2, nbl] = coh * ai
+            BH[H_C3, nbl] = BF[B_TANPHI, b]
+            BH[H_FLAG, nbl] = 2.0 if kf > 0.0 else 0.0
+        else:
+            BH[H_C1, nbl] = sigc * coh * ai
+            BH[H_C2, nbl] = coh
+            BH[H_C3, nbl] = sigc
+            BH[H_FLAG, nbl] = 3.0 if kf > 0.0 else 1.0
         BH[H_GN, nbl] = BF[B_GN, b]
         BH[H_GS, nbl] = BF[B_GS, b]
         BH[H_GR, nbl] = BF[B_GR, b]
-        BH[H_KF, nbl] = BF[B_KAPPAF, b]
-        BH[H_SIGC, nbl] = sigc
-        BH[H_COH, nbl] = coh
-        BH[H_SCAI, nbl] = sigc * coh * ai
-        BH[H_CRIT, nbl] = 0.0 if BI[B_CRIT, b] == 0 else 1.0
+        BC[C_KF, nbl] = kf
         BC[C_KAPPA, nbl] = BF[B_KAPPA, b]
         BC[C_ESOFT, nbl] = BF[B_ESOFT, b]
         BX[X_I, nbl] = BI[B_I, b]
@@ -858,15 +865,19 @@ def _kick_block(i0, m, c, P, fixed, Q, G, CH, E, ext, KA, KB, hdt, dt, alpha, mo
     dmax = 0.0
     for t in range(m):
         i = i0 + t
-        P[FX, i] = KA[K_FX * BLK + t]
-        P[FY, i] = KA[K_FY * BLK + t]
-        P[MZ, i] = KA[K_MZ * BLK + t]
-        P[FVX, i] = KA[K_GX * BLK + t]
-        P[FVY, i] = KA[K_GY * BLK + t]
-        P[FVZ, i] = KA[K_GZ * BLK + t]
-        P[FDX, i] = KB[K_FDX * BLK + t]
-        P[FDY, i] = KB[K_FDY * BLK + t]
-        P[FDZ, i] = KB[K_FDZ * BLK + t]
+        if not more:
+            # the forces, dashpot and local damping forces are read by the first half
+            # kick of the next call and by the user; within a call the fused loop has
+            # used them already, so they are stored on a call's last step only
+            P[FX, i] = KA[K_FX * BLK + t]
+            P[FY, i] = KA[K_FY * BLK + t]
+            P[MZ, i] = KA[K_MZ * BLK + t]
+            P[FVX, i] = KA[K_GX * BLK + t]
+            P[FVY, i] = KA[K_GY * BLK + t]
+            P[FVZ, i] = KA[K_GZ * BLK + t]
+            P[FDX, i] = KB[K_FDX * BLK + t]
+            P[FDY, i] = KB[K_FDY * BLK + t]
+            P[FDZ, i] = KB[K_FDZ * BLK + t]
         vx = KB[K_VX * BLK + t]
         vy = KB[K_VY * BLK + t]
         w = KB[K_W * BLK + t]
