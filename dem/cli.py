@@ -54,6 +54,11 @@ def _bench_arguments(b):
         help="virtual environment holding the lammps[mpi] wheel")
     b.add_argument("--case", default=None,
                    help="path prefix of other PREFIX.xyr / PREFIX.bonds tables (no LAMMPS)")
+    b.add_argument("--profile", action="store_true",
+                   help="split each run's time by phase of the step (cycle counter, x86-64)")
+    b.add_argument("--roofline", action=argparse.BooleanOptionalAction, default=True,
+                   help="measure the memory bandwidth (STREAM-like triad) in the same run "
+                        "and state the fraction of it the engine moves (default on)")
     b.add_argument("--json", action="store_true", help="print one JSON object instead of a table")
 
 
@@ -102,14 +107,24 @@ def _bench(args) -> int:
     """Cutting benchmark: Numba engine (1 and 2 threads) vs LAMMPS, same assembly.
 
     Prints particle-steps per second (N x steps / seconds of the time-step loop)
-    for each run and the ratios Numba/LAMMPS. JSON fields (--json): ``n_particles,
-    n_bonds, bonds_per_particle, steps, numba`` (list: ``threads, seconds,
-    particle_steps_per_s, bonds_broken, rebuilds, energy_residual_fraction``),
-    ``lammps`` (``loop_time_s, wall_s, particle_steps_per_s, bonds_broken`` or
-    null), ``ratio_per_thread`` (Numba 1 thread / LAMMPS 1 rank) and
-    ``ratio_best`` (fastest Numba run / LAMMPS 1 rank).
+    for each run, the ratios Numba/LAMMPS, the speed-up of each thread count over one
+    thread, and the roofline line: bytes the step moves per particle-step (each
+    array it touches counted once a step, `dem.bench.step_bytes`) times the
+    particle-steps per second, against the memory bandwidth of a STREAM-like triad
+    measured in the same invocation on as many threads. The step's arrays (about
+    0.7 MB per 1000 particles) fit in a large L3 cache, so the fraction can exceed 1:
+    it says how far the engine is from being limited by memory bandwidth.
+    ``--profile`` adds the split of each run's time by phase (`dem.bench.PROFILE_PHASES`).
+
+    JSON fields (--json): ``n_particles, n_bonds, bonds_per_particle, steps, numba``
+    (list: ``threads, seconds, particle_steps_per_s, bonds_broken, rebuilds,
+    energy_residual_fraction, bytes_per_particle_step``, ``speedup`` over one thread,
+    ``triad_bytes_per_s`` and ``roofline_fraction`` with --roofline, ``profile``
+    with --profile), ``lammps`` (``loop_time_s, wall_s, particle_steps_per_s,
+    bonds_broken`` or null), ``ratio_per_thread`` (Numba 1 thread / LAMMPS 1 rank)
+    and ``ratio_best`` (fastest Numba run / LAMMPS 1 rank).
     """
-    from .bench import PEER_STEPS, peer_case, time_engine
+    from .bench import PEER_STEPS, PROFILE_PHASES, peer_case, time_engine, triad_bandwidth
     try:
         threads = [int(t) for t in str(args.threads).split(",") if t.strip()]
     except ValueError:
@@ -129,7 +144,14 @@ def _bench(args) -> int:
     def make():
         return peer_case(xyr[:, 0], xyr[:, 1], xyr[:, 2], pairs)
 
-    runs = [time_engine(make, steps, th) for th in threads]
+    runs = [time_engine(make, steps, th, profile=args.profile) for th in threads]
+    one = [r for r in runs if r["threads"] == 1]
+    for r in runs:
+        r["speedup"] = r["particle_steps_per_s"] / one[0]["particle_steps_per_s"] if one else None
+        if args.roofline:
+            r["triad_bytes_per_s"] = triad_bandwidth(r["threads"])
+            r["roofline_fraction"] = (r["bytes_per_particle_step"] * r["particle_steps_per_s"]
+                                      / r["triad_bytes_per_s"])
     lmp = None
     if use_lammps:
         lmp = _run_lammps(work, Path(args.lmp_venv), prefix.name + ".data", steps)
@@ -147,16 +169,29 @@ def _bench(args) -> int:
     print(f"cutting benchmark: N={res['n_particles']}, bonds={res['n_bonds']} "
           f"({res['bonds_per_particle']:.2f} per particle), steps={steps}, dt=2e-8 s, "
           f"cutter 5 m/s, depth of cut 3 mm")
-    print(f"{'engine':22s} {'seconds':>9s} {'p-steps/s':>11s} {'bonds broken':>13s}")
+    print(f"{'engine':22s} {'seconds':>9s} {'p-steps/s':>11s} {'bonds broken':>13s} "
+          f"{'speed-up':>9s}")
     for r in runs:
+        sp = f"{r['speedup']:9.2f}" if r["speedup"] is not None else f"{'-':>9s}"
         print(f"{'numba ' + str(r['threads']) + ' thread(s)':22s} {r['seconds']:9.2f} "
-              f"{r['particle_steps_per_s']:11.3e} {r['bonds_broken']:13d}")
+              f"{r['particle_steps_per_s']:11.3e} {r['bonds_broken']:13d} {sp}")
     if lmp:
         print(f"{'lammps 1 rank':22s} {lmp['loop_time_s']:9.2f} "
               f"{lmp['particle_steps_per_s']:11.3e} {lmp.get('bonds_broken', -1):13d}")
         if res["ratio_per_thread"] is not None:
             print(f"ratio numba(1 thread)/lammps(1 rank) = {res['ratio_per_thread']:.2f}")
         print(f"ratio best numba/lammps(1 rank)      = {res['ratio_best']:.2f}")
+    for r in runs:
+        if args.roofline:
+            moved = r["bytes_per_particle_step"] * r["particle_steps_per_s"]
+            print(f"roofline {r['threads']} thread(s): {r['bytes_per_particle_step']:.0f} B per "
+                  f"particle-step x {r['particle_steps_per_s']:.3e}/s = {moved / 1e9:.1f} GB/s; "
+                  f"triad {r['triad_bytes_per_s'] / 1e9:.1f} GB/s on {r['threads']} thread(s): "
+                  f"{r['roofline_fraction']:.2f} of the memory bandwidth")
+        if args.profile:
+            p = r["profile"]
+            split = ", ".join(f"{k} {100 * p[k] / r['seconds']:.1f} %" for k in PROFILE_PHASES)
+            print(f"profile {r['threads']} thread(s) ({r['seconds']:.2f} s): {split}")
     return 0
 
 
