@@ -233,7 +233,8 @@ def step_bytes(sim) -> dict:
     Counted: the particle rows of ``State.P`` the step reads (21 of 22) and writes
     (6: velocities, positions, rotation; the 9 force rows are stored on a call's
     last step only), the fixed flags, the gather block and force buffers, the packed
-    bond rows (16 read, 3 written; the 3 softening rows when a bond softens), the bond
+    bond rows (16 read, or the 3 state rows when every bond has the same constants;
+    3 written; the 3 softening rows when a bond softens), the bond
     particle indices, the pair list (indices read, shear force read and written, the
     rolling moment too when rolling resistance is on), the wall candidates and the
     external loads if set. The per-block stage buffers (a few kB, in L1) are not
@@ -254,7 +255,8 @@ def step_bytes(sim) -> dict:
     d = 8
     read = (21 * d + 1 + 7 * d + sim._nchunk * 6 * d) * n      # P rows, fixed, Q, G
     written = (6 * d + 5 * d + sim._nchunk * 6 * d) * n        # P rows, Q, G (zeroed)
-    read += (16 * d + 2 * d) * nb + (3 * d if soft else 0) * nb  # bond rows, indices
+    # bond rows (only the 3 state rows with one bond type, `step._bond_lanes`), indices
+    read += ((3 if sim._bonds_uniform else 16) * d + 2 * d) * nb + (3 * d if soft else 0) * nb
     written += 3 * d * nb + (2 * d if soft else 0) * nb
     read += (2 * d + d + (d if rolling else 0)) * npair          # pi, pj, shear (rolling)
     written += (d + (d if rolling else 0)) * npair

@@ -197,6 +197,8 @@ class Simulation:
         self._Q = _aligned_zeros((n, NQ))
         self._G = _aligned_zeros((self._nchunk, n, NG))
         self._CH = np.zeros((self._nchunk, NCH), dtype=np.int64)
+        self._U = np.zeros(NH)
+        self._bonds_uniform = False
         self._TA = _aligned_zeros((self._nchunk, NTA * BLK))
         self._TB = _aligned_zeros((self._nchunk, NT * BLK))
         self._KA = _aligned_zeros((self._nchunk, NKA * BLK))
@@ -315,16 +317,18 @@ class Simulation:
         b = st.bonds
         E = self._no_ext if self._ext is None else self._ext
         border, BH, BC, BX = self._bond_blocks()
-        nbl = prepare(st.P, b.F, b.I, border, self._Q, BH, BC, BX, self._CH, self._rowstart,
-                      self._pj, self._cp, self._corder)
+        nbl, uniform = prepare(st.P, b.F, b.I, border, self._Q, BH, BC, BX, self._U, self._CH,
+                               self._rowstart, self._pj, self._cp, self._corder)
         try:
             out = advance(int(nsteps), int(mode), int(self.step_count), st.P, st.fixed, self._Q,
-                          self._G, BH, BC, BX, self._TA, self._TB, self._KA, self._KB, b.F, b.I, self._CH, self._pi, self._pj,
+                          self._G, BH, BC, BX, self._U, uniform, self._TA, self._TB, self._KA,
+                          self._KB, b.F, b.I, self._CH, self._pi, self._pj,
                           self._pfs, self._pmr, self.walls.F, self._cp, self._cw, self._cfs,
                           self._corder, self._S, self._wbuf, self._ebuf, self._dbuf, E,
                           self._prof)
         finally:
             finish(b.F, BH, BC, BX, nbl)
+        self._bonds_uniform = bool(uniform)
         if self._ext is not None:
             self._ext_applied[:] = E
         return out

@@ -262,8 +262,87 @@ def _pair_forces(k0, k1, Q, F, pi, pj, pfs, pmr, S, e, dti):
             F[i, GVZ] -= li * gt
 
 
+@njit(inline="always")
+def _bond_lanes(kb, m, BH, BX, TA, TB, dti, U, uniform):
+    """Stage 2 of `_bond_forces` for bonds ``kb .. kb + m``. With `uniform` (a constant:
+    inlined, the branch folds away) every bond has the constants ``U[row]`` of the
+    first packed bond (one bond type, as LAMMPS stores coefficients per type), so
+    the loop reads only the bonds' state rows, 40 bytes a bond instead of 144."""
+    u_area = U[H_AREA]
+    u_c1 = U[H_C1]
+    u_c2 = U[H_C2]
+    u_c3 = U[H_C3]
+    u_flag = U[H_FLAG]
+    u_gn = U[H_GN]
+    u_gr = U[H_GR]
+    u_gs = U[H_GS]
+    u_inert = U[H_INERT]
+    u_kb = U[H_KB]
+    u_kn = U[H_KN]
+    u_ks = U[H_KS]
+    u_rad = U[H_RAD]
+    # unsigned indices: no negative-index wrap-around on kb + t, so the loads are
+    # affine in t and the loop vectorises
+    ub = np.uint64(kb)
+    for t in range(np.uint64(m)):
+        k = ub + t
+        dx = TA[T_DX * BLK + t]
+        dy = TA[T_DY * BLK + t]
+        d = math.sqrt(dx * dx + dy * dy)
+        # d = 0 (a broken bond's stand-in, coincident centres) takes the scalar path;
+        # the guard only keeps the pure-Python kernels (NUMBA_DISABLE_JIT) from raising
+        inv = 1.0 / d if d != 0.0 else 0.0
+        nx = dx * inv
+        ny = dy * inv
+        ri = TA[T_RI * BLK + t]
+        rj = TA[T_RJ * BLK + t]
+        li = ri * d / (ri + rj)
+        lj = d - li
+        wi = TA[T_WI * BLK + t]
+        wj = TA[T_WJ * BLK + t]
+        dvx = TA[T_DVX * BLK + t]
+        dvy = TA[T_DVY * BLK + t]
+        vn = dvx * nx + dvy * ny
+        vt = -dvx * ny + dvy * nx - wi * li - wj * lj
+        dw = wj - wi
+        fn = BH[H_FN, k] + (u_kn if uniform else BH[H_KN, k]) * vn * dti
+        fs = BH[H_FS, k] - (u_ks if uniform else BH[H_KS, k]) * vt * dti
+        mb = BH[H_M, k] - (u_kb if uniform else BH[H_KB, k]) * dw * dti
+        inert = (u_inert if uniform else BH[H_INERT, k])
+        rad = u_rad if uniform else BH[H_RAD, k]
+        mra = abs(mb) * rad * (u_area if uniform else BH[H_AREA, k])
+        sai = fn * inert + mra
+        afs = abs(fs) * inert
+        c1 = (u_c1 if uniform else BH[H_C1, k])
+        c2 = (u_c2 if uniform else BH[H_C2, k])
+        c3 = (u_c3 if uniform else BH[H_C3, k])
+        flag = (u_flag if uniform else BH[H_FLAG, k])
+        # both brittle criteria on the bond's three strength terms, then the right one
+        pc = (sai >= c1) | (afs >= c2 - sai * c3)
+        tens = (max(fn, 0.0) * inert + mra) * c2
+        bpm = tens + afs * c3 >= c1
+        fails = bpm if flag == 1.0 else pc
+        slow = fails | (flag >= 2.0) | (d == 0.0) | (BX[X_I, k] < 0)
+        TB[T_SLOW * BLK + t] = 1.0 if slow else 0.0
+        TB[T_FN * BLK + t] = fn
+        TB[T_FS * BLK + t] = fs
+        TB[T_M * BLK + t] = mb
+        # tension pulls j towards i
+        TB[T_FX * BLK + t] = -fn * nx - fs * ny
+        TB[T_FY * BLK + t] = -fn * ny + fs * nx
+        TB[T_MZJ * BLK + t] = mb - lj * fs
+        TB[T_MZI * BLK + t] = -mb - li * fs
+        vfn = -(u_gn if uniform else BH[H_GN, k]) * vn
+        vfs = -(u_gs if uniform else BH[H_GS, k]) * vt
+        vm = -(u_gr if uniform else BH[H_GR, k]) * dw
+        TB[T_GX * BLK + t] = vfn * nx - vfs * ny
+        TB[T_GY * BLK + t] = vfn * ny + vfs * nx
+        TB[T_GZJ * BLK + t] = vm - lj * vfs
+        TB[T_GZI * BLK + t] = -vm - li * vfs
+
+
 @njit
-def _bond_forces(k0, k1, Q, F, BH, BC, BX, BF, BI, TA, TB, e, dti, step, time):
+def _bond_forces(k0, k1, Q, F, BH, BC, BX, BF, BI, TA, TB, e, dti, step, time, U, uniform):
     """Forces of the packed bonds ``k0 <= k < k1`` into the chunk's buffer `F`; a
     bond that fails is recorded in the public arrays `BF`, `BI` at once.
 
@@ -276,7 +355,7 @@ def _bond_forces(k0, k1, Q, F, BH, BC, BX, BF, BI, TA, TB, e, dti, step, time):
     compiler to prove the loop's accesses independent (measured: with 2-D buffers
     or a signed index it stays scalar). A bond that fails, softens, has coincident centres or is
     broken takes the scalar path (`_bond_scalar`), which also does the bookkeeping
-    of failures."""
+    of failures. `U`, `uniform`: see `_bond_lanes`."""
     for kb in range(k0, k1, BLK):
         m = min(BLK, k1 - kb)
         for t in range(m):
@@ -293,63 +372,10 @@ def _bond_forces(k0, k1, Q, F, BH, BC, BX, BF, BI, TA, TB, e, dti, step, time):
             TA[T_WJ * BLK + t] = Q[j, QW]
             TA[T_DVX * BLK + t] = Q[j, QVX] - Q[i, QVX]
             TA[T_DVY * BLK + t] = Q[j, QVY] - Q[i, QVY]
-        # unsigned indices: no negative-index wrap-around on kb + t, so the loads are
-        # affine in t and the loop vectorises
-        ub = np.uint64(kb)
-        for t in range(np.uint64(m)):
-            k = ub + t
-            dx = TA[T_DX * BLK + t]
-            dy = TA[T_DY * BLK + t]
-            d = math.sqrt(dx * dx + dy * dy)
-            # d = 0 (a broken bond's stand-in, coincident centres) takes the scalar path;
-            # the guard only keeps the pure-Python kernels (NUMBA_DISABLE_JIT) from raising
-            inv = 1.0 / d if d != 0.0 else 0.0
-            nx = dx * inv
-            ny = dy * inv
-            ri = TA[T_RI * BLK + t]
-            rj = TA[T_RJ * BLK + t]
-            li = ri * d / (ri + rj)
-            lj = d - li
-            wi = TA[T_WI * BLK + t]
-            wj = TA[T_WJ * BLK + t]
-            dvx = TA[T_DVX * BLK + t]
-            dvy = TA[T_DVY * BLK + t]
-            vn = dvx * nx + dvy * ny
-            vt = -dvx * ny + dvy * nx - wi * li - wj * lj
-            dw = wj - wi
-            fn = BH[H_FN, k] + BH[H_KN, k] * vn * dti
-            fs = BH[H_FS, k] - BH[H_KS, k] * vt * dti
-            mb = BH[H_M, k] - BH[H_KB, k] * dw * dti
-            inert = BH[H_INERT, k]
-            mra = abs(mb) * BH[H_RAD, k] * BH[H_AREA, k]
-            sai = fn * inert + mra
-            afs = abs(fs) * inert
-            c1 = BH[H_C1, k]
-            c2 = BH[H_C2, k]
-            c3 = BH[H_C3, k]
-            flag = BH[H_FLAG, k]
-            # both brittle criteria on the bond's three strength terms, then the right one
-            pc = (sai >= c1) | (afs >= c2 - sai * c3)
-            tens = (max(fn, 0.0) * inert + mra) * c2
-            bpm = tens + afs * c3 >= c1
-            fails = bpm if flag == 1.0 else pc
-            slow = fails | (flag >= 2.0) | (d == 0.0) | (BX[X_I, k] < 0)
-            TB[T_SLOW * BLK + t] = 1.0 if slow else 0.0
-            TB[T_FN * BLK + t] = fn
-            TB[T_FS * BLK + t] = fs
-            TB[T_M * BLK + t] = mb
-            # tension pulls j towards i
-            TB[T_FX * BLK + t] = -fn * nx - fs * ny
-            TB[T_FY * BLK + t] = -fn * ny + fs * nx
-            TB[T_MZJ * BLK + t] = mb - lj * fs
-            TB[T_MZI * BLK + t] = -mb - li * fs
-            vfn = -BH[H_GN, k] * vn
-            vfs = -BH[H_GS, k] * vt
-            vm = -BH[H_GR, k] * dw
-            TB[T_GX * BLK + t] = vfn * nx - vfs * ny
-            TB[T_GY * BLK + t] = vfn * ny + vfs * nx
-            TB[T_GZJ * BLK + t] = vm - lj * vfs
-            TB[T_GZI * BLK + t] = -vm - li * vfs
+        if uniform:
+            _bond_lanes(kb, m, BH, BX, TA, TB, dti, U, True)
+        else:
+            _bond_lanes(kb, m, BH, BX, TA, TB, dti, U, False)
         for t in range(m):
             k = kb + t
             if TB[T_SLOW * BLK + t] != 0.0:
@@ -563,16 +589,22 @@ def _wall_forces(w0, w1, Q, F, wb, WF, cp, cw, cfs, corder, e, dti):
             wb[w, 3] += fy
 
 
+#: the packed bond rows that are constants of the bond (not its state)
+_CONST_ROWS = (H_KN, H_KS, H_KB, H_INERT, H_RAD, H_AREA, H_C1, H_C2, H_C3, H_GN, H_GS, H_GR,
+               H_FLAG)
+
+
 @njit
-def prepare(P, BF, BI, border, Q, BH, BC, BX, CH, rowstart, pj, cp, corder):
+def prepare(P, BF, BI, border, Q, BH, BC, BX, U, CH, rowstart, pj, cp, corder):
     """Pack the kernel blocks from the public arrays before an `advance` call.
 
     `Q` from ``P``; the intact bonds of `border` (public bond indices sorted by
     their lower particle index) into `BH`, `BC`, `BX`; the work chunks `CH`: chunk
     c owns particles ``[c n / nchunk, (c + 1) n / nchunk)``, the pairs whose first
     particle and the bonds whose lower particle it owns, and the wall candidates of
-    its particles. Returns the number of packed bonds. The partition depends on
-    the number of chunks only, never on the number of threads."""
+    its particles; `U` the first bond's constant rows. Returns the number of packed
+    bonds and whether every bond has those constants (`_bond_lanes`). The partition
+    depends on the number of chunks only, never on the number of threads."""
     n = P.shape[1]
     nchunk = CH.shape[0]
     for i in range(n):
@@ -623,6 +655,14 @@ def prepare(P, BF, BI, border, Q, BH, BC, BX, CH, rowstart, pj, cp, corder):
         BX[X_J, nbl] = BI[B_J, b]
         BX[X_B, nbl] = b
         nbl += 1
+    # one bond type? (every constant row equal to the first bond's; NaN never is)
+    uniform = nbl > 0
+    for r in _CONST_ROWS:
+        U[r] = BH[r, 0] if nbl > 0 else 0.0
+        for k in range(1, nbl):
+            if BH[r, k] != U[r]:
+                uniform = False
+                break
     kb = 0
     kw = 0
     nc = corder.size
@@ -646,7 +686,7 @@ def prepare(P, BF, BI, border, Q, BH, BC, BX, CH, rowstart, pj, cp, corder):
             kw += 1
         CH[c, CH_W1] = kw
         CH[c, CH_HI] = hi
-    return nbl
+    return nbl, uniform
 
 
 @njit
@@ -907,8 +947,8 @@ def _kick_block(i0, m, c, P, fixed, Q, G, CH, E, ext, KA, KB, hdt, dt, alpha, mo
 
 
 @pnjit
-def advance(nsteps, mode, step0, P, fixed, Q, G, BH, BC, BX, TA, TB, KA, KB, BF, BI, CH, pi, pj, pfs,
-            pmr, WF, cp, cw, cfs, corder, S, wbuf, ebuf, dbuf, E, prof):
+def advance(nsteps, mode, step0, P, fixed, Q, G, BH, BC, BX, U, uniform, TA, TB, KA, KB, BF, BI,
+            CH, pi, pj, pfs, pmr, WF, cp, cw, cfs, corder, S, wbuf, ebuf, dbuf, E, prof):
     """Run up to `nsteps` steps (after `prepare` packed `Q`, the bond blocks and `CH`).
 
     `E` (3, N): external force x, y and moment per particle, added to the
@@ -976,7 +1016,7 @@ def advance(nsteps, mode, step0, P, fixed, Q, G, BH, BC, BX, TA, TB, KA, KB, BF,
             _pair_forces(CH[c, CH_P0], CH[c, CH_P1], Q, F, pi, pj, pfs, pmr, S, e, dti)
             u1 = ticks() if timing else 0
             _bond_forces(CH[c, CH_B0], CH[c, CH_B1], Q, F, BH, BC, BX, BF, BI, TA[c], TB[c], e,
-                         dti, step, time)
+                         dti, step, time, U, uniform)
             u2 = ticks() if timing else 0
             _wall_forces(CH[c, CH_W0], CH[c, CH_W1], Q, F, wbuf[c], WF, cp, cw, cfs, corder, e,
                          dti)

@@ -22,13 +22,20 @@ def _block(nx, ny, seed, r=0.5e-3, shrink=0.08):
     return st, rng
 
 
-def case_cut(rolling=0.0, softening=None, failure="potyondy_cundall"):
-    """A bonded block pushed by a moving rake wall: contacts, bonds, walls."""
+def case_cut(rolling=0.0, softening=None, failure="potyondy_cundall", uniform=False):
+    """A bonded block pushed by a moving rake wall: contacts, bonds, walls. `uniform`:
+    one bond type (fixed radius and length, no strength scatter), as in the benchmark."""
     st, rng = _block(14, 10, 3)
-    bp = dem.BondParams(tensile_strength_Pa=30e6, cohesion_Pa=40e6, tensile_strength_sd_Pa=8e6,
-                        cohesion_sd_Pa=8e6, friction_angle_deg=25, normal_viscosity_N_s_m=40.0,
-                        shear_viscosity_N_s_m=20.0, bending_viscosity_N_m_s=1e-6,
-                        failure=failure, softening_ratio=softening)
+    if uniform:
+        bp = dem.BondParams(tensile_strength_Pa=20e6, cohesion_Pa=40e6, radius_m=0.45e-3,
+                            length_m=1e-3, failure=failure, normal_viscosity_N_s_m=40.0,
+                            shear_viscosity_N_s_m=20.0, bending_viscosity_N_m_s=1e-6)
+    else:
+        bp = dem.BondParams(tensile_strength_Pa=30e6, cohesion_Pa=40e6,
+                            tensile_strength_sd_Pa=8e6, cohesion_sd_Pa=8e6,
+                            friction_angle_deg=25, normal_viscosity_N_s_m=40.0,
+                            shear_viscosity_N_s_m=20.0, bending_viscosity_N_m_s=1e-6,
+                            failure=failure, softening_ratio=softening)
     dem.bond_touching(st, bp, gap_ratio=0.2, rng=rng)
     st.vx_m_s = rng.normal(0, 0.02, st.n)
     st.omega_rad_s = rng.normal(0, 20.0, st.n)
@@ -68,6 +75,7 @@ CASES = {
     "cut_rolling": lambda: case_cut(rolling=0.3),
     "cut_softening": lambda: case_cut(softening=3.0),
     "cut_bpm": lambda: case_cut(failure="bpm_additive"),
+    "cut_bpm_one_type": lambda: case_cut(failure="bpm_additive", uniform=True),
     "damped_fixed_loaded": case_damped_fixed_loaded,
 }
 

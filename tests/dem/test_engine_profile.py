@@ -45,11 +45,12 @@ def test_profile_splits_the_whole_run_and_changes_nothing():
 
 def test_step_bytes_by_hand():
     # 3 particles in a row, bonds (0,1) and (1,2), no walls, one chunk
-    st = dem.State.from_arrays([0.0, 1e-3, 2e-3], [0.0, 0.0, 0.0], [0.5e-3] * 3)
+    # (radii 0.5 and 0.6 mm: the two bonds differ, so every bond row is read)
+    st = dem.State.from_arrays([0.0, 1e-3, 2.1e-3], [0.0, 0.0, 0.0], [0.5e-3, 0.5e-3, 0.6e-3])
     dem.add_bonds(st, np.array([[0, 1], [1, 2]]), dem.BondParams())
     sim = dem.Simulation(st, n_chunks=1)
     npair = sim._pi.size
-    assert npair == 2
+    assert npair == 2 and not sim._bonds_uniform
     n, nb = 3, 2
     read = n * (21 * 8 + 1 + 56 + 48) + nb * (16 * 8 + 16) + npair * 24
     written = n * (6 * 8 + 40 + 48) + nb * 24 + npair * 8
@@ -61,6 +62,12 @@ def test_step_bytes_by_hand():
                           n_chunks=2)
     b2 = step_bytes(sim2)
     assert b2["total"] == b["total"] + 2 * 48 * n + 16 * npair
+    # one bond type: the step reads the bonds' 3 state rows, not all 16
+    st3 = dem.State.from_arrays([0.0, 1e-3, 2e-3], [0.0, 0.0, 0.0], [0.5e-3] * 3)
+    dem.add_bonds(st3, np.array([[0, 1], [1, 2]]), dem.BondParams())
+    sim3 = dem.Simulation(st3, n_chunks=1)
+    assert sim3._bonds_uniform
+    assert step_bytes(sim3)["read"] == read - nb * 13 * 8
 
 
 def test_triad_bandwidth_is_a_positive_rate_and_refuses_bad_arguments():
@@ -124,3 +131,32 @@ def test_bench_cli_prints_the_profile_and_the_roofline(tmp_path, capsys):
     r = json.loads(capsys.readouterr().out)["numba"][0]
     assert rc == 0 and r["speedup"] == 1.0 and "roofline_fraction" not in r
     assert r["bytes_per_particle_step"] > 0
+
+
+def test_one_bond_type_path_is_the_per_bond_path(monkeypatch):
+    """With one bond type the vectorised stage reads the constants once instead of per
+    bond; it does the same operations on the same values, so the results are the
+    same bits on any machine."""
+    import dem.engine as eng
+
+    def run():
+        st = dem.State.hex_lattice(16, 10, 0.5e-3)
+        dem.bond_touching(st, dem.BondParams(tensile_strength_Pa=20e6, cohesion_Pa=40e6,
+                                             radius_m=0.45e-3, length_m=1e-3,
+                                             failure="bpm_additive",
+                                             normal_viscosity_N_s_m=40.0), gap_ratio=1e-3)
+        st.vx_m_s = np.random.default_rng(3).normal(0, 0.5, st.n)
+        walls = dem.Walls()
+        walls.add(-0.51e-3, -1e-3, -0.51e-3, 12e-3, velocity_m_s=(5.0, 0.0), name="rake")
+        sim = dem.Simulation(st, walls=walls, n_chunks=2, threads=1)
+        sim.run(400)
+        return st, sim
+    st1, sim1 = run()
+    assert sim1._bonds_uniform and sim1.n_bonds_broken > 0
+    real = eng.prepare
+    monkeypatch.setattr(eng, "prepare", lambda *a: (real(*a)[0], False))
+    st2, sim2 = run()
+    assert not sim2._bonds_uniform
+    np.testing.assert_array_equal(st1.P, st2.P)
+    np.testing.assert_array_equal(st1.bonds.I, st2.bonds.I)
+    assert sim1.energy().as_dict() == sim2.energy().as_dict()
