@@ -107,7 +107,9 @@ def _bench(args) -> int:
     """Cutting benchmark: Numba engine (1 and 2 threads) vs LAMMPS, same assembly.
 
     Prints particle-steps per second (N x steps / seconds of the time-step loop)
-    for each run, the ratios Numba/LAMMPS, the speed-up of each thread count over one
+    for each run (with LAMMPS: the mean of a run before and a run after the peer's,
+    both printed, so a drift of a shared machine's speed cancels), the ratios
+    Numba/LAMMPS, the speed-up of each thread count over one
     thread, and the roofline line: bytes the step moves per particle-step (each
     array it touches counted once a step, `dem.bench.step_bytes`) times the
     particle-steps per second, against the memory bandwidth of a STREAM-like triad
@@ -118,7 +120,8 @@ def _bench(args) -> int:
 
     JSON fields (--json): ``n_particles, n_bonds, bonds_per_particle, steps, numba``
     (list: ``threads, seconds, particle_steps_per_s, bonds_broken, rebuilds,
-    energy_residual_fraction, bytes_per_particle_step``, ``speedup`` over one thread,
+    energy_residual_fraction, bytes_per_particle_step``, ``particle_steps_per_s_runs``
+    (before and after LAMMPS) with LAMMPS, ``speedup`` over one thread,
     ``triad_bytes_per_s`` and ``roofline_fraction`` with --roofline, ``profile``
     with --profile), ``lammps`` (``loop_time_s, wall_s, particle_steps_per_s,
     bonds_broken`` or null), ``ratio_per_thread`` (Numba 1 thread / LAMMPS 1 rank)
@@ -145,6 +148,20 @@ def _bench(args) -> int:
         return peer_case(xyr[:, 0], xyr[:, 1], xyr[:, 2], pairs)
 
     runs = [time_engine(make, steps, th, profile=args.profile) for th in threads]
+    lmp = None
+    if use_lammps:
+        lmp = _run_lammps(work, Path(args.lmp_venv), prefix.name + ".data", steps)
+        # A-B-A: the engine again after LAMMPS, so a drift of the machine's speed over
+        # the peer's minute of running (other tenants of a shared host) shows and
+        # cancels to first order: each thread count's figure is the mean of its two runs
+        for r in runs:
+            if "profile" in r:
+                r["profile"]["run_seconds"] = r["seconds"]
+            again = time_engine(make, steps, r["threads"])
+            r["particle_steps_per_s_runs"] = [r["particle_steps_per_s"],
+                                              again["particle_steps_per_s"]]
+            r["particle_steps_per_s"] = 0.5 * sum(r["particle_steps_per_s_runs"])
+            r["seconds"] = r["n_particles"] * steps / r["particle_steps_per_s"]
     one = [r for r in runs if r["threads"] == 1]
     for r in runs:
         r["speedup"] = r["particle_steps_per_s"] / one[0]["particle_steps_per_s"] if one else None
@@ -152,9 +169,6 @@ def _bench(args) -> int:
             r["triad_bytes_per_s"] = triad_bandwidth(r["threads"])
             r["roofline_fraction"] = (r["bytes_per_particle_step"] * r["particle_steps_per_s"]
                                       / r["triad_bytes_per_s"])
-    lmp = None
-    if use_lammps:
-        lmp = _run_lammps(work, Path(args.lmp_venv), prefix.name + ".data", steps)
     res = {"n_particles": runs[0]["n_particles"], "n_bonds": runs[0]["n_bonds"],
            "bonds_per_particle": runs[0]["bonds_per_particle"], "steps": steps,
            "numba": runs, "lammps": lmp, "ratio_per_thread": None, "ratio_best": None}
@@ -173,8 +187,11 @@ def _bench(args) -> int:
           f"{'speed-up':>9s}")
     for r in runs:
         sp = f"{r['speedup']:9.2f}" if r["speedup"] is not None else f"{'-':>9s}"
+        both = r.get("particle_steps_per_s_runs")
+        aba = (f"   (mean of {both[0]:.3e} before and {both[1]:.3e} after LAMMPS)"
+               if both else "")
         print(f"{'numba ' + str(r['threads']) + ' thread(s)':22s} {r['seconds']:9.2f} "
-              f"{r['particle_steps_per_s']:11.3e} {r['bonds_broken']:13d} {sp}")
+              f"{r['particle_steps_per_s']:11.3e} {r['bonds_broken']:13d} {sp}{aba}")
     if lmp:
         print(f"{'lammps 1 rank':22s} {lmp['loop_time_s']:9.2f} "
               f"{lmp['particle_steps_per_s']:11.3e} {lmp.get('bonds_broken', -1):13d}")
@@ -190,8 +207,9 @@ def _bench(args) -> int:
                   f"{r['roofline_fraction']:.2f} of the memory bandwidth")
         if args.profile:
             p = r["profile"]
-            split = ", ".join(f"{k} {100 * p[k] / r['seconds']:.1f} %" for k in PROFILE_PHASES)
-            print(f"profile {r['threads']} thread(s) ({r['seconds']:.2f} s): {split}")
+            sec = p.get("run_seconds", r["seconds"])
+            split = ", ".join(f"{k} {100 * p[k] / sec:.1f} %" for k in PROFILE_PHASES)
+            print(f"profile {r['threads']} thread(s) (first run, {sec:.2f} s): {split}")
     return 0
 
 

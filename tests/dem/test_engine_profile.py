@@ -160,3 +160,28 @@ def test_one_bond_type_path_is_the_per_bond_path(monkeypatch):
     np.testing.assert_array_equal(st1.P, st2.P)
     np.testing.assert_array_equal(st1.bonds.I, st2.bonds.I)
     assert sim1.energy().as_dict() == sim2.energy().as_dict()
+
+
+def test_bench_runs_the_engine_before_and_after_the_peer(tmp_path, capsys, monkeypatch):
+    """With LAMMPS the engine runs again after the peer, and its figure is the mean
+    of both runs (both printed); the ratio uses that mean. LAMMPS itself is replaced
+    here by a stand-in that returns a fixed throughput."""
+    import dem.cli as dcli
+    st, pairs = _tiny()
+    np.savetxt(tmp_path / "bonded_5k.xyr", np.c_[st.x_m, st.y_m, st.r_m])
+    np.savetxt(tmp_path / "bonded_5k.bonds", pairs, fmt="%d")
+    calls = []
+
+    def fake_lammps(work, venv, data, steps):
+        calls.append((data, steps))
+        return {"loop_time_s": 1.0, "wall_s": 1.1, "particle_steps_per_s": 1.0e5,
+                "bonds_broken": 0}
+    monkeypatch.setattr(dcli, "_run_lammps", fake_lammps)
+    rc = main(["dem", "bench", "--n", "5000", "--work", str(tmp_path), "--steps", "60",
+               "--threads", "1", "--json", "--no-roofline"])
+    out = json.loads(capsys.readouterr().out)
+    assert rc == 0 and calls == [("bonded_5k.data", 60)]
+    r = out["numba"][0]
+    a, b = r["particle_steps_per_s_runs"]
+    assert r["particle_steps_per_s"] == pytest.approx(0.5 * (a + b))
+    assert out["ratio_per_thread"] == pytest.approx(r["particle_steps_per_s"] / 1.0e5)
