@@ -285,7 +285,7 @@ def _bond_lanes(kb, m, BH, BX, TA, TB, dti, U, uniform):
     # affine in t and the loop vectorises
     ub = np.uint64(kb)
     for t in range(np.uint64(m)):
-        k = ub + t
+        k = ub + np.uint64(t)  # uint64 + int is float64 in NumPy < 2 (pure-Python mode)
         dx = TA[T_DX * BLK + t]
         dy = TA[T_DY * BLK + t]
         d = math.sqrt(dx * dx + dy * dy)
@@ -789,7 +789,7 @@ def _kick_lanes(i0, m, P, fixed, KA, KB, hdt, dt, alpha, more):
     folds away; a branch left inside the loop keeps the compiler from vectorising it."""
     ui = np.uint64(i0)
     for t in range(np.uint64(m)):
-        i = ui + t
+        i = ui + np.uint64(t)
         f = fixed[i]
         im = P[IM, i]
         fdx, vx, wl, wf, wv = _dof_kicks((f & FIX_X) != 0, P[VX, i], KA[K_FX * BLK + t],
