@@ -231,6 +231,12 @@ class Simulation:
 
     # ------------------------------------------------------------------ lists
     def _rebuild(self):
+        # the list kernels are parallel too: on this simulation's threads, so a
+        # 1-thread run never wakes the other OpenMP threads (they would spin, see
+        # dem.jit, and take a core from a parallel sweep's other worker)
+        self._threaded(self._rebuild_lists)
+
+    def _rebuild_lists(self):
         st = self.state
         P = st.P
         n = st.n
@@ -286,16 +292,19 @@ class Simulation:
             return self.threads
         return 1 if self.state.n < self.PARALLEL_MIN_N else get_threads()
 
-    def _call(self, nsteps, mode):
+    def _threaded(self, fn, *args):
         want = self._threads_now()
         old = get_threads()
         if want != old:
             set_threads(want)
         try:
-            return self._advance_kernel(nsteps, mode)
+            return fn(*args)
         finally:
             if want != old:
                 set_threads(old)
+
+    def _call(self, nsteps, mode):
+        return self._threaded(self._advance_kernel, nsteps, mode)
 
     def _bond_blocks(self):
         """The packing order of the bonds (by lower particle index, then index) and

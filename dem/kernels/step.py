@@ -7,13 +7,36 @@ One step (state x_n, v_n, F_n known):
 2. if the largest displacement since the last list build exceeds half the skin
    (or a wall moved too far) return to Python for a rebuild, then resume;
 3. forces at ``x_{n+1}`` with ``v_{n+1/2}`` (shear, bond and viscous increments
-   use the mid-step velocity); each of ``nchunk`` fixed chunks of pairs, bonds
-   and wall candidates accumulates into its own force buffer (no races, and the
-   summation order does not depend on the number of threads);
-4. reduce the buffers, add the external (applied) loads ``E`` if any, local
+   use the mid-step velocity); each of ``nchunk`` work chunks accumulates into its
+   own force buffer (no races, and the summation order does not depend on the
+   number of threads);
+4. sum the buffers, add the external (applied) loads ``E`` if any, local
    damping ``Fd = -alpha |F| sign(v)`` per DOF on that total unbalanced force (as
    PFC does: damping acts on applied loads too, so a loaded particle at rest
    settles), second half kick.
+
+How the step is laid out for speed (issue 26; `dem.kernels.layout` has the rows):
+
+- ``prepare`` packs, at the start of every `advance` call, kernel-private blocks
+  from the public arrays, which stay the master copy: a gather block ``Q`` (position,
+  velocity, radius, mass: one 64-byte line per particle), the intact bonds as rows in
+  order of their lower particle (``BH``, ``BC``, ``BX``), and the work chunks. ``finish``
+  copies the bonds' state back. A failing bond is recorded in the public arrays at once.
+- Chunk c owns particles ``[c n / nchunk, (c + 1) n / nchunk)``, the pairs whose first
+  particle and the bonds whose lower particle it owns, and the wall candidates of its
+  particles; its force buffer ``G[c]`` (one line per particle) is summed into a
+  particle only where the chunk's pairs and bonds reach (``CH_HI``).
+- The bond loop, the contact law of the bonds' trial forces and failure tests, and the
+  kick run in blocks of ``BLK`` in three stages: gather into a flat stage buffer, a
+  loop without branches that the compiler vectorises (each lane does the scalar
+  operations, so the results are the same bits), scatter. Failing, softening and
+  broken bonds take the scalar path (`_bond_scalar`). With one bond type (every bond
+  the same constants) the vectorised stage reads the constants once (`_bond_lanes`).
+- The second half kick of a step, the first of the next and the drift are one pass;
+  the nine force rows of ``P`` are stored on a call's last step only (within a call
+  the next half kick has used them already).
+- With a profile array, `advance` adds cycle-counter ticks per phase
+  (`dem.kernels.ticks`, ``bitrock dem bench --profile``).
 
 Energy: the work of local damping and of prescribed DOFs is accumulated per half
 kick as ``F . (v_before + v_after)/2 . dt/2``, which is exactly the kinetic-energy
