@@ -185,3 +185,14 @@ def test_bench_runs_the_engine_before_and_after_the_peer(tmp_path, capsys, monke
     a, b = r["particle_steps_per_s_runs"]
     assert r["particle_steps_per_s"] == pytest.approx(0.5 * (a + b))
     assert out["ratio_per_thread"] == pytest.approx(r["particle_steps_per_s"] / 1.0e5)
+
+
+def test_profile_on_a_cpu_without_the_counter_is_refused(monkeypatch):
+    import dem.bench as bench
+    st, pairs = _tiny()
+    monkeypatch.setattr(bench, "profiling_supported", lambda: False)
+    with pytest.raises(dem.DemError, match="cycle counter; this CPU is not x86-64"):
+        bench.time_engine(lambda: peer_case(st.x_m, st.y_m, st.r_m, pairs), 10, 1,
+                          warmup_steps=0, profile=True)
+    with pytest.raises(dem.DemError, match="threads=0 must be >= 1"):
+        bench.time_engine(lambda: peer_case(st.x_m, st.y_m, st.r_m, pairs), 10, 0)
