@@ -306,12 +306,12 @@ class Simulation:
     def _call(self, nsteps, mode):
         return self._threaded(self._advance_kernel, nsteps, mode)
 
-    def _bond_blocks(self):
+    def _bond_blocks(self, force=False):
         """The packing order of the bonds (by lower particle index, then index) and
-        the packed blocks, rebuilt when the bond table changed."""
+        the packed blocks, rebuilt when the bond table changed (or `force`)."""
         b = self.state.bonds
         key = (id(b), len(b), id(b.F), id(b.I))
-        if self._bonds_packed_for != key:
+        if force or self._bonds_packed_for != key:
             lo = np.minimum(b.i, b.j)
             self._border = np.lexsort((np.arange(len(b)), lo)).astype(np.int64)
             nb = len(b)
@@ -328,6 +328,11 @@ class Simulation:
         border, BH, BC, BX = self._bond_blocks()
         nbl, uniform = prepare(st.P, b.F, b.I, border, self._Q, BH, BC, BX, self._U, self._CH,
                                self._rowstart, self._pj, self._cp, self._corder)
+        if nbl < 0:
+            # the order was stale (bonds edited in place, or a new table at a recycled id)
+            border, BH, BC, BX = self._bond_blocks(force=True)
+            nbl, uniform = prepare(st.P, b.F, b.I, border, self._Q, BH, BC, BX, self._U,
+                                   self._CH, self._rowstart, self._pj, self._cp, self._corder)
         try:
             out = advance(int(nsteps), int(mode), int(self.step_count), st.P, st.fixed, self._Q,
                           self._G, BH, BC, BX, self._U, uniform, self._TA, self._TB, self._KA,

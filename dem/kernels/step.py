@@ -626,7 +626,8 @@ def prepare(P, BF, BI, border, Q, BH, BC, BX, U, CH, rowstart, pj, cp, corder):
     c owns particles ``[c n / nchunk, (c + 1) n / nchunk)``, the pairs whose first
     particle and the bonds whose lower particle it owns, and the wall candidates of
     its particles; `U` the first bond's constant rows. Returns the number of packed
-    bonds and whether every bond has those constants (`_bond_lanes`). The partition
+    bonds (-1 if `border` does not sort them by lower particle) and whether every bond
+    has those constants (`_bond_lanes`). The partition
     depends on the number of chunks only, never on the number of threads."""
     n = P.shape[1]
     nchunk = CH.shape[0]
@@ -677,6 +678,11 @@ def prepare(P, BF, BI, border, Q, BH, BC, BX, U, CH, rowstart, pj, cp, corder):
         BX[X_I, nbl] = BI[B_I, b]
         BX[X_J, nbl] = BI[B_J, b]
         BX[X_B, nbl] = b
+        if nbl > 0 and (min(BX[X_I, nbl], BX[X_J, nbl])
+                        < min(BX[X_I, nbl - 1], BX[X_J, nbl - 1])):
+            # `border` is stale (the bond table changed in place): the chunks need the
+            # bonds by lower particle, so the caller re-sorts and packs again
+            return -1, False
         nbl += 1
     # one bond type? (every constant row equal to the first bond's; NaN never is)
     uniform = nbl > 0

@@ -196,3 +196,18 @@ def test_profile_on_a_cpu_without_the_counter_is_refused(monkeypatch):
                           warmup_steps=0, profile=True)
     with pytest.raises(dem.DemError, match="threads=0 must be >= 1"):
         bench.time_engine(lambda: peer_case(st.x_m, st.y_m, st.r_m, pairs), 10, 0)
+
+
+def test_bonds_edited_in_place_are_packed_in_their_new_order():
+    """The packing order is cached per bond table; a table edited in place (its
+    particles renumbered) must not be packed in the stale order, which would give a
+    bond to the wrong work chunk and lose its force on a particle."""
+    st_a, s_a = _block(n_chunks=3)
+    st_b, s_b = _block(n_chunks=3)
+    # reverse b's table in place: the same bonds in another order under the same arrays
+    b = st_b.bonds
+    b.I[:] = b.I[:, ::-1].copy()
+    b.F[:] = b.F[:, ::-1].copy()
+    s_a.run(200)
+    s_b.run(200)
+    np.testing.assert_allclose(st_b.P[:4], st_a.P[:4], rtol=1e-9, atol=1e-15)
