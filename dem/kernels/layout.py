@@ -79,7 +79,7 @@ BLK = 64
 # packed bonds [CH_B0, CH_B1), wall candidates (in particle order) [CH_W0, CH_W1),
 # highest particle index the chunk's forces touch (CH_HI)
 CH_A, CH_B, CH_P0, CH_P1, CH_B0, CH_B1, CH_W0, CH_W1, CH_HI = range(9)
-NCH = 10
+NCH = 9
 # profile rows (kernel ticks per phase, `advance(..., prof)`): per chunk, and the
 # master thread's region times in the last row
 (PR_PAIRS, PR_BONDS, PR_WALLS, PR_KICK, PR_FORCE_REGION, PR_KICK_REGION, PR_SERIAL,

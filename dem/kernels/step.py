@@ -72,7 +72,8 @@ from ..jit import njit, pnjit, prange
 from .ticks import ticks
 from .layout import (QX, QY, QVX, QVY, QW, QR, QM, GFX, GFY, GMZ, GVX, GVY, GVZ,
                      H_KN, H_KS, H_KB, H_FN, H_FS, H_M, H_INERT, H_RAD, H_AREA,
-                     H_C1, H_C2, H_C3, H_GN, H_GS, H_GR, H_FLAG, C_KF, C_KAPPA, C_ESOFT, X_I, X_J, X_B, T_DX, T_DY, T_RI, T_RJ, T_WI, T_WJ, T_DVX, T_DVY,
+                     H_C1, H_C2, H_C3, H_GN, H_GS, H_GR, H_FLAG, C_KF, C_KAPPA, C_ESOFT,
+                     X_I, X_J, X_B, T_DX, T_DY, T_RI, T_RJ, T_WI, T_WJ, T_DVX, T_DVY,
                      T_FX, T_FY, T_MZI, T_MZJ, T_GX, T_GY, T_GZI, T_GZJ, T_FN, T_FS, T_M,
                      T_SLOW, BLK, K_FX, K_FY, K_MZ, K_GX, K_GY, K_GZ, K_E0, K_E1, K_E2,
                      K_VX, K_VY, K_W, K_X, K_Y, K_TH, K_FDX, K_FDY, K_FDZ, K_WL, K_WF, K_WV,
@@ -204,7 +205,8 @@ def _pair_forces(k0, k1, Q, F, pi, pj, pfs, pmr, S, e, dti):
 
     The pair, bond and wall laws are written out inside their loops: the same
     code called once per pair as a Numba function (even with ``inline="always"``)
-    ran about 10x slower, measured on the 5k benchmark."""
+    ran about 10x slower, measured on the 5k benchmark. The small inlined pieces
+    shared with the bonds (`_kinematics`, `_scatter`) cost nothing measurable."""
     kn = S[S_KN]
     ks = S[S_KS]
     mu = S[S_MU]
@@ -246,14 +248,7 @@ def _pair_forces(k0, k1, Q, F, pi, pj, pfs, pmr, S, e, dti):
             # work done on the shear spring (trapezoidal) minus its energy change
             e[A_FRIC] += -0.5 * (fs0 + fs) * dus - 0.5 * (fs * fs - fs0 * fs0) / ks
         pfs[k] = fs
-        fx = fn * nx - fs * ny
-        fy = fn * ny + fs * nx
-        F[j, GFX] += fx
-        F[j, GFY] += fy
-        F[i, GFX] -= fx
-        F[i, GFY] -= fy
-        F[j, GMZ] -= lj * fs
-        F[i, GMZ] -= li * fs
+        _scatter(F, i, j, GFX, fn * nx - fs * ny, fn * ny + fs * nx, -(li * fs), -(lj * fs))
         if mur > 0.0:
             # rolling resistance (PFC rrlinear): an elastic-plastic moment on the
             # relative rotation, k_r = ks Rb^2, |M| <= mur Rb Fn, Rb = ri rj/(ri + rj)
@@ -275,14 +270,8 @@ def _pair_forces(k0, k1, Q, F, pi, pj, pfs, pmr, S, e, dti):
             meff = mi * mj / (mi + mj)
             gn = -2.0 * zn * math.sqrt(meff * kn) * vn
             gt = -2.0 * zs * math.sqrt(meff * ks) * vt
-            fx = gn * nx - gt * ny
-            fy = gn * ny + gt * nx
-            F[j, GVX] += fx
-            F[j, GVY] += fy
-            F[i, GVX] -= fx
-            F[i, GVY] -= fy
-            F[j, GVZ] -= lj * gt
-            F[i, GVZ] -= li * gt
+            _scatter(F, i, j, GVX, gn * nx - gt * ny, gn * ny + gt * nx, -(li * gt),
+                     -(lj * gt))
 
 
 @njit(inline="always")
